@@ -1,0 +1,253 @@
+//! Environment options: everything `gymnasium.make("GliderDepth-v0", ...)` accepts, defined
+//! once here and read by Python.
+
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+
+use crate::error::{check_finite, check_non_negative, check_positive, GliderError, Result};
+use crate::params::GliderParams;
+use crate::scenario::Scenario;
+
+/// How the action drives the actuators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ActionMode {
+    /// `Box(-1, 1, (1,))` scaled to the U1 limits; the pitch autopilot drives U2.
+    Buoyancy,
+    /// `Box(-1, 1, (2,))` scaled to [U1, U2] limits; no autopilot.
+    Direct,
+}
+
+pub const ACTION_MODES: &[&str] = &["buoyancy", "direct"];
+
+impl ActionMode {
+    pub fn dim(self) -> usize {
+        match self {
+            ActionMode::Buoyancy => 1,
+            ActionMode::Direct => 2,
+        }
+    }
+}
+
+/// Reward per step (documented in the env's docstring):
+/// `r = −[ depth_weight·(|e|/depth_scale_m)·control_dt
+///        + pump_weight·Σ|ΔU1|/(U1 range) + mass_weight·Σ|ΔU2|/(U2 range) ]`
+/// and, on termination, `− termination_penalty − depth_weight·(|e|/depth_scale_m)·t_left`
+/// (the cost of holding the final error for the rest of the episode, so ending early never
+/// pays).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    pub depth_weight: f64,
+    pub depth_scale_m: f64,
+    pub pump_weight: f64,
+    pub mass_weight: f64,
+    pub termination_penalty: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        RewardConfig {
+            depth_weight: 1.0,
+            depth_scale_m: 10.0,
+            pump_weight: 0.5,
+            mass_weight: 0.05,
+            termination_penalty: 100.0,
+        }
+    }
+}
+
+/// Where the pitch autopilot's feed-forward comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Feedforward {
+    /// −R_p·tan θ_ref: the exact balance of a glider at rest (what holds once stopped).
+    Static,
+    /// The steady-glide trim at θ_ref with |m_b| = the U1 limit (24.4 mm at −1 rad).
+    Glide,
+    /// None: the PID alone.
+    None,
+}
+
+/// The pitch autopilot: `U2_cmd = ff(θ_ref) + kp·(θ − θ_ref) + ki·∫(θ − θ_ref)dt + kd·q`,
+/// run every physics substep, saturated at the U2 limits, through the U2 lag.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AutopilotConfig {
+    pub kp: f64,
+    pub ki: f64,
+    pub kd: f64,
+    pub feedforward: Feedforward,
+}
+
+impl Default for AutopilotConfig {
+    /// MODEL.md's working PD (0.2 m/rad, 1.0 m·s/rad) with glide-trim feed-forward, plus a
+    /// small integral that removes the residual offset once the glider has stopped.
+    fn default() -> Self {
+        AutopilotConfig {
+            kp: 0.2,
+            ki: 0.005,
+            kd: 1.0,
+            feedforward: Feedforward::Glide,
+        }
+    }
+}
+
+/// The whole configuration of one environment.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EnvConfig {
+    pub scenario: Scenario,
+    pub params: GliderParams,
+    pub control_dt: f64,
+    pub physics_dt: f64,
+    pub action_mode: ActionMode,
+    pub reward: RewardConfig,
+    pub autopilot: AutopilotConfig,
+    /// Append the hidden body velocities u, w to the observation.
+    pub observe_velocities: bool,
+}
+
+/// Option names accepted by [`EnvConfig::from_json`].
+pub const OPTIONS: &[&str] = &[
+    "scenario",
+    "params",
+    "control_dt",
+    "physics_dt",
+    "action_mode",
+    "reward",
+    "autopilot",
+    "observe_velocities",
+];
+
+fn parse<T: serde::de::DeserializeOwned>(what: &str, v: &Value) -> Result<T> {
+    serde_json::from_value(v.clone()).map_err(|e| GliderError::Json {
+        what: what.into(),
+        message: e.to_string(),
+    })
+}
+
+fn number(field: &str, v: &Value) -> Result<f64> {
+    v.as_f64()
+        .ok_or_else(|| GliderError::invalid(field, v, "must be a finite number"))
+}
+
+impl EnvConfig {
+    /// Build and validate from a JSON object of options (any subset of [`OPTIONS`]).
+    pub fn from_json(v: &Value) -> Result<Self> {
+        let empty = serde_json::Map::new();
+        let map = match v {
+            Value::Object(m) => m,
+            Value::Null => &empty,
+            other => return Err(GliderError::invalid("options", other, "must be an object")),
+        };
+        if let Some(k) = map.keys().find(|k| !OPTIONS.contains(&k.as_str())) {
+            return Err(GliderError::unknown("option", k, OPTIONS));
+        }
+        let get = |k: &str| map.get(k).unwrap_or(&Value::Null);
+        let scenario = Scenario::from_spec(get("scenario"))?;
+        let params = GliderParams::from_spec(get("params"))?;
+        let control_dt = match get("control_dt") {
+            Value::Null => 1.0,
+            v => number("control_dt", v)?,
+        };
+        let physics_dt = match get("physics_dt") {
+            Value::Null => 0.01,
+            v => number("physics_dt", v)?,
+        };
+        let action_mode = match get("action_mode") {
+            Value::Null => ActionMode::Buoyancy,
+            Value::String(s) => match s.as_str() {
+                "buoyancy" => ActionMode::Buoyancy,
+                "direct" => ActionMode::Direct,
+                _ => return Err(GliderError::unknown("action_mode", s, ACTION_MODES)),
+            },
+            other => {
+                return Err(GliderError::unknown(
+                    "action_mode",
+                    &other.to_string(),
+                    ACTION_MODES,
+                ))
+            }
+        };
+        let reward = match get("reward") {
+            Value::Null => RewardConfig::default(),
+            v => parse("reward", v)?,
+        };
+        let autopilot = match get("autopilot") {
+            Value::Null => AutopilotConfig::default(),
+            v => parse("autopilot", v)?,
+        };
+        let observe_velocities = match get("observe_velocities") {
+            Value::Null => false,
+            Value::Bool(b) => *b,
+            other => {
+                return Err(GliderError::invalid(
+                    "observe_velocities",
+                    other,
+                    "must be true or false",
+                ))
+            }
+        };
+        let cfg = EnvConfig {
+            scenario,
+            params,
+            control_dt,
+            physics_dt,
+            action_mode,
+            reward,
+            autopilot,
+            observe_velocities,
+        };
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        self.scenario.validate()?;
+        self.params.validate()?;
+        check_positive("physics_dt", self.physics_dt)?;
+        check_positive("control_dt", self.control_dt)?;
+        self.substeps()?;
+        let r = &self.reward;
+        check_non_negative("reward.depth_weight", r.depth_weight)?;
+        check_positive("reward.depth_scale_m", r.depth_scale_m)?;
+        check_non_negative("reward.pump_weight", r.pump_weight)?;
+        check_non_negative("reward.mass_weight", r.mass_weight)?;
+        check_non_negative("reward.termination_penalty", r.termination_penalty)?;
+        let a = &self.autopilot;
+        check_finite("autopilot.kp", a.kp)?;
+        check_finite("autopilot.ki", a.ki)?;
+        check_finite("autopilot.kd", a.kd)?;
+        Ok(())
+    }
+
+    /// Physics substeps per control step; `control_dt` must be a whole multiple of `physics_dt`.
+    pub fn substeps(&self) -> Result<usize> {
+        let n = (self.control_dt / self.physics_dt).round();
+        if n < 1.0 || (n * self.physics_dt - self.control_dt).abs() > 1e-9 * self.control_dt {
+            return Err(GliderError::invalid(
+                "control_dt",
+                self.control_dt,
+                &format!(
+                    "must be a whole multiple (>= 1) of physics_dt = {}",
+                    self.physics_dt
+                ),
+            ));
+        }
+        if n > 1e7 {
+            return Err(GliderError::invalid(
+                "control_dt",
+                self.control_dt,
+                "more than 1e7 substeps per step",
+            ));
+        }
+        Ok(n as usize)
+    }
+
+    /// Control steps in an episode (the truncation step).
+    pub fn max_episode_steps(&self) -> u64 {
+        (self.scenario.duration_s / self.control_dt - 1e-9)
+            .ceil()
+            .max(1.0) as u64
+    }
+}

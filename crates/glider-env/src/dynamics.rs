@@ -1,0 +1,207 @@
+//! The vertical-plane model of the paper's equation (5) and a fixed-step RK4 integrator.
+
+use nalgebra::Vector6;
+
+use crate::params::GliderParams;
+
+/// State (x, z, θ, q, u, w): horizontal position (m), depth (m, positive down), pitch (rad),
+/// pitch rate (rad/s), surge and heave velocities in the body frame (m/s).
+pub type State = Vector6<f64>;
+
+pub const X: usize = 0;
+pub const Z: usize = 1;
+pub const THETA: usize = 2;
+pub const Q: usize = 3;
+pub const U: usize = 4;
+pub const W: usize = 5;
+
+/// Names of the state components, in order.
+pub const STATE_NAMES: [&str; 6] = ["x", "z", "theta", "q", "u", "w"];
+
+/// A right-hand side ẏ = f(t, y) that writes into a caller's buffer (no allocation).
+pub trait Dynamics {
+    fn rhs(&self, t: f64, y: &State, dy: &mut State);
+}
+
+/// Eq. (5) with its inputs held over one integration step: the applied net buoyancy U1 (kg),
+/// the moving-mass offset U2 = r_p1 (m), and the disturbance d(t) added to m_b.
+pub struct Glider<'a, D: Fn(f64) -> f64> {
+    pub params: &'a GliderParams,
+    pub u1: f64,
+    pub u2: f64,
+    pub disturbance: D,
+}
+
+impl<D: Fn(f64) -> f64> Dynamics for Glider<'_, D> {
+    #[inline(always)]
+    fn rhs(&self, t: f64, y: &State, dy: &mut State) {
+        let p = self.params;
+        let (theta, q, u, w) = (y[THETA], y[Q], y[U], y[W]);
+        let (s, c) = theta.sin_cos();
+        // eq. (5): m_b = U1 + d(t), r_p1 = U2
+        let m_b = self.u1 + (self.disturbance)(t);
+        let r_p1 = self.u2;
+        let uw = u * w;
+        let uu = u * u;
+        dy[X] = u * c + w * s;
+        dy[Z] = w * c - u * s;
+        dy[THETA] = q;
+        dy[Q] = ((p.m_f3 - p.m_f1 + p.k_m) * uw
+            - m_b * p.r_b1 * p.g * c
+            - p.m_p * p.g * (r_p1 * c + p.r_p * s)
+            + p.k_m0 * uu
+            + p.k_q * q * uu)
+            / p.i_f2;
+        dy[U] = (-p.k_d0 * uu + p.k_l0 * uw - m_b * p.g * s) / p.m_f1;
+        dy[W] = (-p.k_l0 * uu - (p.k_l + p.k_d0) * uw + m_b * p.g * c) / p.m_f3;
+    }
+}
+
+/// One classical fourth-order Runge–Kutta step of size `h` from (t, y), in place.
+#[inline(always)]
+pub fn rk4_step<F: Dynamics>(f: &F, t: f64, y: &mut State, h: f64) {
+    let mut k1 = State::zeros();
+    let mut k2 = State::zeros();
+    let mut k3 = State::zeros();
+    let mut k4 = State::zeros();
+    f.rhs(t, y, &mut k1);
+    f.rhs(t + 0.5 * h, &(*y + k1 * (0.5 * h)), &mut k2);
+    f.rhs(t + 0.5 * h, &(*y + k2 * (0.5 * h)), &mut k3);
+    f.rhs(t + h, &(*y + k3 * h), &mut k4);
+    *y += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+}
+
+/// Steady glide of eq. (5) at pitch θ with net buoyancy m_b (u̇ = ẇ = 0), by Newton's method
+/// on (u, w) from the small-angle guess; returns (u, w) or None if it does not converge.
+pub fn steady_glide(p: &GliderParams, theta: f64, m_b: f64) -> Option<(f64, f64)> {
+    let (s, c) = theta.sin_cos();
+    let guess_u = (-(m_b * p.g * s) / p.k_d0).abs().sqrt();
+    let mut u = if guess_u > 0.0 { guess_u } else { 0.1 };
+    let mut w = 0.0;
+    for _ in 0..100 {
+        let f1 = -p.k_d0 * u * u + p.k_l0 * u * w - m_b * p.g * s;
+        let f2 = -p.k_l0 * u * u - (p.k_l + p.k_d0) * u * w + m_b * p.g * c;
+        let (a, b) = (-2.0 * p.k_d0 * u + p.k_l0 * w, p.k_l0 * u);
+        let (cc, d) = (
+            -2.0 * p.k_l0 * u - (p.k_l + p.k_d0) * w,
+            -(p.k_l + p.k_d0) * u,
+        );
+        let det = a * d - b * cc;
+        if det == 0.0 || !det.is_finite() {
+            return None;
+        }
+        let du = (f1 * d - f2 * b) / det;
+        let dw = (a * f2 - cc * f1) / det;
+        u -= du;
+        w -= dw;
+        if du.abs() < 1e-14 && dw.abs() < 1e-14 {
+            return Some((u, w));
+        }
+    }
+    None
+}
+
+/// Moving-mass offset U2 that zeroes q̇ in the steady glide (u, w) at pitch θ.
+pub fn glide_trim_u2(p: &GliderParams, theta: f64, m_b: f64, u: f64, w: f64) -> f64 {
+    let (s, c) = theta.sin_cos();
+    ((p.m_f3 - p.m_f1 + p.k_m) * u * w - m_b * p.r_b1 * p.g * c + p.k_m0 * u * u)
+        / (p.m_p * p.g * c)
+        - p.r_p * s / c
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn glide(p: &GliderParams, u1: f64, u2: f64) -> Glider<'_, impl Fn(f64) -> f64> {
+        Glider {
+            params: p,
+            u1,
+            u2,
+            disturbance: |_t: f64| 0.0,
+        }
+    }
+
+    /// MODEL.md's checked steady glide: θ = −1 rad, m_b = +0.5 kg.
+    #[test]
+    fn steady_glide_matches_model_md() {
+        for p in [GliderParams::literal(), GliderParams::rigid_body()] {
+            let (u, w) = steady_glide(&p, -1.0, 0.5).unwrap();
+            let rel = |a: f64, b: f64| ((a - b) / b).abs();
+            assert!(rel(u, 0.7574) < 0.005, "u = {u}");
+            assert!(rel(w, 0.0084) < 0.005, "w = {w}");
+            let zdot = w * (-1f64).cos() - u * (-1f64).sin();
+            assert!(rel(zdot, 0.642) < 0.005, "zdot = {zdot}");
+            let trim = glide_trim_u2(&p, -1.0, 0.5, u, w);
+            assert!((trim - 0.0244).abs() < 0.0001, "trim = {trim}");
+
+            // Integrate from near the glide with the trim held and pitch fixed at -1: converges.
+            let f = glide(&p, 0.5, trim);
+            let mut y = State::from_column_slice(&[0.0, 0.0, -1.0, 0.0, 0.7, 0.0]);
+            let mut t = 0.0;
+            for _ in 0..20_000 {
+                rk4_step(&f, t, &mut y, 0.01);
+                t += 0.01;
+            }
+            assert!(rel(y[U], 0.7574) < 0.005, "u(t) = {}", y[U]);
+            assert!(rel(y[W], 0.0084) < 0.005, "w(t) = {}", y[W]);
+            assert!((y[THETA] + 1.0).abs() < 1e-3, "theta = {}", y[THETA]);
+        }
+    }
+
+    /// Time from rest to 100 m with trim held (MODEL.md: 155.95 s literal, 162.37 s rigid-body).
+    #[test]
+    fn time_to_100m_from_rest() {
+        for (p, expected) in [
+            (GliderParams::literal(), 155.95),
+            (GliderParams::rigid_body(), 162.37),
+        ] {
+            let (u, w) = steady_glide(&p, -1.0, 0.5).unwrap();
+            let trim = glide_trim_u2(&p, -1.0, 0.5, u, w);
+            let f = glide(&p, 0.5, trim);
+            let mut y = State::from_column_slice(&[0.0, 0.0, -1.0, 0.0, 0.0, 0.0]);
+            let (mut t, h) = (0.0, 0.01);
+            while y[Z] < 100.0 {
+                let prev = y;
+                rk4_step(&f, t, &mut y, h);
+                if y[Z] >= 100.0 {
+                    t += h * (100.0 - prev[Z]) / (y[Z] - prev[Z]);
+                    break;
+                }
+                t += h;
+            }
+            assert!((t - expected).abs() < 0.05, "t = {t}, expected {expected}");
+        }
+    }
+
+    /// RK4 is fourth order: halving h divides the error by about 16.
+    #[test]
+    fn rk4_order_of_convergence() {
+        let p = GliderParams::literal();
+        let f = glide(&p, 0.5, 0.0);
+        let run = |h: f64| {
+            let mut y = State::from_column_slice(&[0.0, 0.0, -0.5, 0.0, 0.1, 0.0]);
+            let n = (4.0 / h).round() as usize;
+            let mut t = 0.0;
+            for _ in 0..n {
+                rk4_step(&f, t, &mut y, h);
+                t += h;
+            }
+            y
+        };
+        let reference = run(0.0005);
+        let e1 = (run(0.04) - reference).norm();
+        let e2 = (run(0.02) - reference).norm();
+        let e3 = (run(0.01) - reference).norm();
+        let order1 = (e1 / e2).log2();
+        let order2 = (e2 / e3).log2();
+        assert!(
+            (order1 - 4.0).abs() < 0.3,
+            "order {order1} ({e1:e}, {e2:e})"
+        );
+        assert!(
+            (order2 - 4.0).abs() < 0.3,
+            "order {order2} ({e2:e}, {e3:e})"
+        );
+    }
+}

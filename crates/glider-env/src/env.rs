@@ -1,0 +1,594 @@
+//! The depth-tracking environment: `reset(seed)` and `step(action)` over eq. (5).
+
+use glider_controllers::{Pid, PidConfig};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::FRAC_PI_2;
+
+use crate::config::{ActionMode, EnvConfig, Feedforward};
+use crate::dynamics::{glide_trim_u2, rk4_step, steady_glide, Glider, State, Q, THETA, U, W, Z};
+use crate::error::{GliderError, Result};
+use crate::params::GliderParams;
+use crate::scenario::Scenario;
+
+/// Observation layout (indices), in order.
+pub const OBS_NAMES: [&str; 10] = [
+    "depth_m",
+    "target_depth_m",
+    "depth_error_m",
+    "vertical_speed_m_s",
+    "pitch_rad",
+    "pitch_rate_rad_s",
+    "u1_kg",
+    "u2_m",
+    "u_m_s",
+    "w_m_s",
+];
+pub const OBS_DIM: usize = 8;
+pub const OBS_DIM_WITH_VELOCITIES: usize = 10;
+/// Observations are clipped to their bounds; the pitch rate bound, rad/s.
+pub const MAX_PITCH_RATE_OBS: f64 = 5.0;
+/// Margin beyond the surface / max depth in the depth bounds (sensor noise), m.
+pub const DEPTH_OBS_MARGIN: f64 = 10.0;
+
+/// Random streams derived from the reset seed (ChaCha8 stream ids).
+pub const STREAM_SCENARIO: u64 = 0;
+pub const STREAM_PARAMS: u64 = 1;
+pub const STREAM_NOISE: u64 = 2;
+
+fn stream(seed: u64, id: u64) -> ChaCha8Rng {
+    let mut r = ChaCha8Rng::seed_from_u64(seed);
+    r.set_stream(id);
+    r
+}
+
+/// Why an episode terminated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// The state became NaN or infinite (the last finite state is kept).
+    NonFiniteState,
+    /// |u|, |w| or |ż| beyond `max_speed_m_s`: outside eq. (5)'s validity envelope.
+    SpeedEnvelope,
+    /// |θ| ≥ π/2.
+    PitchLimit,
+    /// Depth above 0 m.
+    Surfaced,
+    /// Depth beyond `max_depth_m`.
+    MaxDepth,
+}
+
+impl Termination {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Termination::NonFiniteState => "non_finite_state",
+            Termination::SpeedEnvelope => "speed_envelope",
+            Termination::PitchLimit => "pitch_limit",
+            Termination::Surfaced => "surfaced",
+            Termination::MaxDepth => "max_depth",
+        }
+    }
+}
+
+/// What the seed made: the realised scenario and parameters. The same for every policy.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct World {
+    pub seed: u64,
+    pub scenario: Scenario,
+    pub params: GliderParams,
+    /// Factors applied to the hydrodynamic coefficients (all 1 without uncertainty).
+    pub hydro_factors: [f64; 6],
+}
+
+impl World {
+    pub fn draw(cfg: &EnvConfig, seed: u64) -> World {
+        let scenario = cfg.scenario.realise(&mut stream(seed, STREAM_SCENARIO));
+        let mut rng = stream(seed, STREAM_PARAMS);
+        let d = cfg.scenario.uncertainty.hydro_delta;
+        let mut f = [1.0; 6];
+        if d > 0.0 {
+            use rand::Rng;
+            for x in &mut f {
+                *x = 1.0 - d + 2.0 * d * rng.random::<f64>();
+            }
+        }
+        World {
+            seed,
+            params: cfg.params.scaled_hydro(&f),
+            scenario,
+            hydro_factors: f,
+        }
+    }
+}
+
+/// One actuator: saturation, then an optional first-order lag (exact discretisation), then an
+/// optional rate limit. `value` is what is applied to the plant.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct Actuator {
+    pub limits: [f64; 2],
+    /// 1 − exp(−dt/τ), or 1 without a lag.
+    lag_gain: f64,
+    /// Maximum change per substep, or +∞ (stored as None for JSON).
+    max_delta: Option<f64>,
+    lagged: f64,
+    pub value: f64,
+}
+
+impl Actuator {
+    fn new(limits: [f64; 2], lag_s: Option<f64>, rate: Option<f64>, dt: f64) -> Self {
+        Actuator {
+            limits,
+            lag_gain: lag_s.map_or(1.0, |tau| 1.0 - (-dt / tau).exp()),
+            max_delta: rate.map(|r| r * dt),
+            lagged: 0.0,
+            value: 0.0,
+        }
+    }
+
+    fn reset_to(&mut self, v: f64) {
+        self.lagged = v;
+        self.value = v;
+    }
+
+    /// Advance one substep towards `command`; returns |Δ applied|.
+    #[inline(always)]
+    fn update(&mut self, command: f64) -> f64 {
+        let target = command.clamp(self.limits[0], self.limits[1]);
+        self.lagged += self.lag_gain * (target - self.lagged);
+        let prev = self.value;
+        self.value = match self.max_delta {
+            Some(m) => prev + (self.lagged - prev).clamp(-m, m),
+            None => self.lagged,
+        };
+        (self.value - prev).abs()
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Status {
+    NotReset,
+    Running,
+    Ended { terminated: Option<Termination> },
+}
+
+/// The result of one `step`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepOutcome {
+    pub reward: f64,
+    pub terminated: bool,
+    pub truncated: bool,
+    pub termination: Option<Termination>,
+}
+
+/// Per-step facts for `info` and metrics.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StepInfo {
+    pub t: f64,
+    pub state: State,
+    pub u1: f64,
+    pub u2: f64,
+    pub disturbance: f64,
+    pub target_depth: f64,
+    pub pitch_reference: f64,
+}
+
+/// The environment. Cloning it, or serialising and restoring it, reproduces its next steps
+/// exactly (the noise stream's position is part of the state).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct GliderEnv {
+    cfg: EnvConfig,
+    substeps: usize,
+    max_steps: u64,
+    obs_dim: usize,
+    obs_low: Vec<f64>,
+    obs_high: Vec<f64>,
+    // --- episode ---
+    world: World,
+    state: State,
+    /// Physics substeps since reset; t = n·physics_dt.
+    n: u64,
+    steps: u64,
+    segment: usize,
+    u1: Actuator,
+    u2: Actuator,
+    autopilot: Pid,
+    ff: f64,
+    noise: ChaCha8Rng,
+    noise_dist: Option<NormalSpec>,
+    status: Status,
+    obs: Vec<f64>,
+    last_disturbance: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+struct NormalSpec {
+    std: f64,
+}
+
+impl GliderEnv {
+    pub fn new(cfg: EnvConfig) -> Result<Self> {
+        cfg.validate()?;
+        let substeps = cfg.substeps()?;
+        let obs_dim = if cfg.observe_velocities {
+            OBS_DIM_WITH_VELOCITIES
+        } else {
+            OBS_DIM
+        };
+        let (obs_low, obs_high) = observation_bounds(&cfg, obs_dim);
+        let world = World::draw(&cfg, 0);
+        let autopilot = Pid::new(PidConfig {
+            kp: cfg.autopilot.kp,
+            ki: cfg.autopilot.ki,
+            kd: cfg.autopilot.kd,
+            dt: cfg.physics_dt,
+            output_min: -1.0e3,
+            output_max: 1.0e3,
+            anti_windup: false,
+        })?;
+        let s = &cfg.scenario;
+        let a = &s.actuators;
+        let dt = cfg.physics_dt;
+        let mut env = GliderEnv {
+            substeps,
+            max_steps: cfg.max_episode_steps(),
+            obs_dim,
+            obs_low,
+            obs_high,
+            world,
+            state: State::zeros(),
+            n: 0,
+            steps: 0,
+            segment: 0,
+            u1: Actuator::new(s.u1_limits_kg, a.u1_lag_s, a.u1_rate_kg_s, dt),
+            u2: Actuator::new(s.u2_limits_m, a.u2_lag_s, a.u2_rate_m_s, dt),
+            autopilot,
+            ff: 0.0,
+            noise: stream(0, STREAM_NOISE),
+            noise_dist: None,
+            status: Status::NotReset,
+            obs: vec![0.0; obs_dim],
+            last_disturbance: 0.0,
+            cfg,
+        };
+        env.reset(0);
+        env.status = Status::NotReset;
+        Ok(env)
+    }
+
+    pub fn from_json(options: &serde_json::Value) -> Result<Self> {
+        Self::new(EnvConfig::from_json(options)?)
+    }
+
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+    pub fn time(&self) -> f64 {
+        self.n as f64 * self.cfg.physics_dt
+    }
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    pub fn substeps_per_step(&self) -> usize {
+        self.substeps
+    }
+    pub fn max_episode_steps(&self) -> u64 {
+        self.max_steps
+    }
+    pub fn obs_dim(&self) -> usize {
+        self.obs_dim
+    }
+    pub fn action_dim(&self) -> usize {
+        self.cfg.action_mode.dim()
+    }
+    pub fn observation_bounds(&self) -> (&[f64], &[f64]) {
+        (&self.obs_low, &self.obs_high)
+    }
+    pub fn observation(&self) -> &[f64] {
+        &self.obs
+    }
+    pub fn status(&self) -> Status {
+        self.status
+    }
+    pub fn applied(&self) -> (f64, f64) {
+        (self.u1.value, self.u2.value)
+    }
+
+    /// Start an episode: draw the world from `seed` (scenario, parameters, noise streams) and
+    /// put the glider at rest at the initial depth and pitch. Returns the first observation.
+    pub fn reset(&mut self, seed: u64) -> &[f64] {
+        self.world = World::draw(&self.cfg, seed);
+        let s = &self.world.scenario;
+        self.state =
+            State::from_column_slice(&[0.0, s.initial_depth_m, s.initial_pitch_rad, 0.0, 0.0, 0.0]);
+        self.n = 0;
+        self.steps = 0;
+        self.segment = 0;
+        self.u1.reset_to(0.0);
+        self.autopilot = Pid::new(*self.autopilot.config()).expect("validated at construction");
+        self.ff = self.feedforward(0);
+        // U2 starts at the balance of the initial pitch at rest (the glider is trimmed).
+        let u2_0 = self
+            .world
+            .params
+            .static_trim_u2(s.initial_pitch_rad)
+            .clamp(s.u2_limits_m[0], s.u2_limits_m[1]);
+        self.u2
+            .reset_to(if self.cfg.action_mode == ActionMode::Direct {
+                0.0
+            } else {
+                u2_0
+            });
+        self.noise = stream(seed, STREAM_NOISE);
+        self.noise_dist = (s.depth_noise_std_m > 0.0).then_some(NormalSpec {
+            std: s.depth_noise_std_m,
+        });
+        self.last_disturbance = s.disturbance_at(0.0);
+        self.status = Status::Running;
+        self.write_obs();
+        &self.obs
+    }
+
+    fn feedforward(&self, segment: usize) -> f64 {
+        let s = &self.world.scenario;
+        let theta = s.schedule[segment].pitch_rad.unwrap_or(0.0);
+        let p = &self.world.params;
+        match self.cfg.autopilot.feedforward {
+            Feedforward::None => 0.0,
+            Feedforward::Static => p.static_trim_u2(theta),
+            Feedforward::Glide => {
+                // diving nose-down with positive m_b, climbing nose-up with negative m_b
+                let m_b = if theta <= 0.0 {
+                    s.u1_limits_kg[1]
+                } else {
+                    s.u1_limits_kg[0]
+                };
+                match steady_glide(p, theta, m_b) {
+                    Some((u, w)) if u > 0.0 => glide_trim_u2(p, theta, m_b, u, w),
+                    _ => p.static_trim_u2(theta),
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    pub fn target(&self) -> (f64, f64) {
+        let sp = &self.world.scenario.schedule[self.segment];
+        (sp.depth_m, sp.pitch_rad.unwrap_or(0.0))
+    }
+
+    /// Validate an action: right length, all finite. Nothing changes on error.
+    pub fn check_action(&self, action: &[f64]) -> Result<()> {
+        let dim = self.action_dim();
+        if action.len() != dim {
+            return Err(GliderError::InvalidAction(format!(
+                "expected shape ({dim},) for action_mode {:?}, got {} value(s)",
+                self.cfg.action_mode,
+                action.len()
+            )));
+        }
+        if let Some(i) = action.iter().position(|a| !a.is_finite()) {
+            return Err(GliderError::InvalidAction(format!(
+                "action[{i}] = {} is not finite",
+                action[i]
+            )));
+        }
+        Ok(())
+    }
+
+    /// Map an action in [−1, 1] (clipped to it) onto [lo, hi].
+    #[inline(always)]
+    fn scale(a: f64, lim: [f64; 2]) -> f64 {
+        let a = a.clamp(-1.0, 1.0);
+        lim[0] + 0.5 * (a + 1.0) * (lim[1] - lim[0])
+    }
+
+    /// The action that commands `u1_kg` (for controllers that compute U1 in kg).
+    pub fn action_for_u1(&self, u1_kg: f64) -> f64 {
+        let l = self.world.scenario.u1_limits_kg;
+        (2.0 * (u1_kg - l[0]) / (l[1] - l[0]) - 1.0).clamp(-1.0, 1.0)
+    }
+
+    /// Advance one control step (ZOH over `substeps` physics substeps).
+    pub fn step(&mut self, action: &[f64]) -> Result<StepOutcome> {
+        match self.status {
+            Status::Running => {}
+            Status::NotReset => return Err(GliderError::NotReset),
+            Status::Ended { terminated } => {
+                return Err(GliderError::EpisodeEnded(match terminated {
+                    Some(t) => format!("terminated: {}", t.as_str()),
+                    None => "truncated at the scenario's duration".into(),
+                }))
+            }
+        }
+        self.check_action(action)?;
+        let u1_cmd = Self::scale(action[0], self.u1.limits);
+        let u2_direct = (self.cfg.action_mode == ActionMode::Direct)
+            .then(|| Self::scale(action[1], self.u2.limits));
+        let mut pumped = 0.0;
+        let mut moved = 0.0;
+        let mut termination = None;
+        for _ in 0..self.substeps {
+            let (dp, dm, term) = self.substep(u1_cmd, u2_direct);
+            pumped += dp;
+            moved += dm;
+            if term.is_some() {
+                termination = term;
+                break;
+            }
+        }
+        self.steps += 1;
+        let t = self.time();
+        self.last_disturbance = self.world.scenario.disturbance_at(t);
+        self.write_obs();
+        let r = &self.cfg.reward;
+        let (target, _) = self.target();
+        let err = (target - self.state[Z]).abs() / r.depth_scale_m;
+        let s = &self.world.scenario;
+        let mut reward = -(r.depth_weight * err * self.cfg.control_dt
+            + r.pump_weight * pumped / (s.u1_limits_kg[1] - s.u1_limits_kg[0])
+            + r.mass_weight * moved / (s.u2_limits_m[1] - s.u2_limits_m[0]));
+        let terminated = termination.is_some();
+        if terminated {
+            let t_left = (s.duration_s - t).max(0.0);
+            reward -= r.termination_penalty + r.depth_weight * err * t_left;
+        }
+        let truncated = !terminated && self.steps >= self.max_steps;
+        if terminated || truncated {
+            self.status = Status::Ended {
+                terminated: termination,
+            };
+        }
+        Ok(StepOutcome {
+            reward,
+            terminated,
+            truncated,
+            termination,
+        })
+    }
+
+    /// One physics substep with the actuators commanded; returns (|ΔU1|, |ΔU2|, termination).
+    #[inline(always)]
+    fn substep(&mut self, u1_cmd: f64, u2_direct: Option<f64>) -> (f64, f64, Option<Termination>) {
+        let dt = self.cfg.physics_dt;
+        let t = self.time();
+        // advance the reference schedule
+        let sched = &self.world.scenario.schedule;
+        while self.segment + 1 < sched.len() && t >= sched[self.segment + 1].t_s {
+            self.segment += 1;
+            self.ff = self.feedforward(self.segment);
+        }
+        let u2_cmd = match u2_direct {
+            Some(v) => v,
+            None => {
+                let theta_ref = self.target().1;
+                let (theta, q) = (self.state[THETA], self.state[Q]);
+                // PID on e = θ_ref − θ with ė = −q; U2 moves forward (nose down) when θ > θ_ref.
+                self.ff - self.autopilot.update_with_rate(theta_ref, theta, -q).output
+            }
+        };
+        let dp = self.u1.update(u1_cmd);
+        let dm = self.u2.update(u2_cmd);
+        let prev = self.state;
+        let scenario = &self.world.scenario;
+        let f = Glider {
+            params: &self.world.params,
+            u1: self.u1.value,
+            u2: self.u2.value,
+            disturbance: |t: f64| scenario.disturbance_at(t),
+        };
+        rk4_step(&f, t, &mut self.state, dt);
+        self.n += 1;
+        let term = self.check_envelope();
+        if term == Some(Termination::NonFiniteState) {
+            self.state = prev;
+        }
+        (dp, dm, term)
+    }
+
+    #[inline(always)]
+    fn check_envelope(&self) -> Option<Termination> {
+        let y = &self.state;
+        if !y.iter().all(|v| v.is_finite()) {
+            return Some(Termination::NonFiniteState);
+        }
+        let s = &self.world.scenario;
+        let zdot = vertical_speed(y);
+        let vmax = s.max_speed_m_s;
+        if y[U].abs() > vmax || y[W].abs() > vmax || zdot.abs() > vmax {
+            return Some(Termination::SpeedEnvelope);
+        }
+        if y[THETA].abs() >= FRAC_PI_2 {
+            return Some(Termination::PitchLimit);
+        }
+        if y[Z] < 0.0 {
+            return Some(Termination::Surfaced);
+        }
+        if y[Z] > s.max_depth_m {
+            return Some(Termination::MaxDepth);
+        }
+        None
+    }
+
+    fn write_obs(&mut self) {
+        let y = self.state;
+        let depth = match self.noise_dist {
+            Some(n) => y[Z] + Normal::new(0.0, n.std).map_or(0.0, |d| d.sample(&mut self.noise)),
+            None => y[Z],
+        };
+        let (target, _) = self.target();
+        let raw = [
+            depth,
+            target,
+            target - depth,
+            vertical_speed(&y),
+            y[THETA],
+            y[Q],
+            self.u1.value,
+            self.u2.value,
+            y[U],
+            y[W],
+        ];
+        for (i, o) in self.obs.iter_mut().enumerate() {
+            *o = raw[i].clamp(self.obs_low[i], self.obs_high[i]);
+        }
+    }
+
+    /// Facts about the last step, for `info`.
+    pub fn info(&self) -> StepInfo {
+        let (target, pitch) = self.target();
+        StepInfo {
+            t: self.time(),
+            state: self.state,
+            u1: self.u1.value,
+            u2: self.u2.value,
+            disturbance: self.last_disturbance,
+            target_depth: target,
+            pitch_reference: pitch,
+        }
+    }
+}
+
+#[inline(always)]
+pub fn vertical_speed(y: &State) -> f64 {
+    let (s, c) = y[THETA].sin_cos();
+    y[W] * c - y[U] * s
+}
+
+fn observation_bounds(cfg: &EnvConfig, dim: usize) -> (Vec<f64>, Vec<f64>) {
+    let s = &cfg.scenario;
+    let dmax = s.max_depth_m + DEPTH_OBS_MARGIN;
+    let v = s.max_speed_m_s;
+    let low = [
+        -DEPTH_OBS_MARGIN,
+        0.0,
+        -dmax - DEPTH_OBS_MARGIN,
+        -v,
+        -FRAC_PI_2,
+        -MAX_PITCH_RATE_OBS,
+        s.u1_limits_kg[0],
+        s.u2_limits_m[0],
+        -v,
+        -v,
+    ];
+    let high = [
+        dmax,
+        s.max_depth_m,
+        dmax + DEPTH_OBS_MARGIN,
+        v,
+        FRAC_PI_2,
+        MAX_PITCH_RATE_OBS,
+        s.u1_limits_kg[1],
+        s.u2_limits_m[1],
+        v,
+        v,
+    ];
+    (low[..dim].to_vec(), high[..dim].to_vec())
+}

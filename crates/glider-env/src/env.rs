@@ -592,3 +592,210 @@ fn observation_bounds(cfg: &EnvConfig, dim: usize) -> (Vec<f64>, Vec<f64>) {
     ];
     (low[..dim].to_vec(), high[..dim].to_vec())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    fn env(opts: serde_json::Value) -> GliderEnv {
+        GliderEnv::from_json(&opts).unwrap()
+    }
+
+    fn run(
+        e: &mut GliderEnv,
+        seed: u64,
+        actions: impl Fn(usize) -> f64,
+        n: usize,
+    ) -> Vec<Vec<f64>> {
+        e.reset(seed);
+        let mut out = vec![e.observation().to_vec()];
+        for k in 0..n {
+            let o = e.step(&[actions(k)]).unwrap();
+            out.push(e.observation().to_vec());
+            if o.terminated || o.truncated {
+                break;
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn same_seed_same_trajectory_bitwise() {
+        let mut a = env(json!({"scenario": {"base": "random", "depth_noise_std_m": 0.1}}));
+        let mut b = a.clone();
+        let ta = run(&mut a, 42, |k| (k as f64 * 0.1).sin(), 200);
+        let tb = run(&mut b, 42, |k| (k as f64 * 0.1).sin(), 200);
+        assert_eq!(ta, tb);
+        let tc = run(&mut b, 43, |k| (k as f64 * 0.1).sin(), 200);
+        assert_ne!(ta, tc);
+    }
+
+    #[test]
+    fn world_independent_of_actions() {
+        let cfg = json!({"scenario": {"base": "random", "uncertainty": {"hydro_delta": 0.2},
+                          "depth_noise_std_m": 0.5}});
+        let mut a = env(cfg.clone());
+        let mut b = env(cfg);
+        a.reset(9);
+        b.reset(9);
+        assert_eq!(a.world(), b.world());
+        for _ in 0..50 {
+            a.step(&[1.0]).unwrap();
+            b.step(&[0.2]).unwrap();
+        }
+        // same world after different actions; reset again gives the same draw too
+        assert_eq!(a.world(), b.world());
+        let w = a.world().clone();
+        a.reset(9);
+        assert_eq!(a.world(), &w);
+        assert!(w.hydro_factors.iter().all(|f| (0.8..=1.2).contains(f)));
+        assert!(w.hydro_factors.iter().any(|f| *f != 1.0));
+    }
+
+    #[test]
+    fn bad_action_changes_nothing() {
+        let mut a = env(json!({"scenario": "paper-case2"}));
+        let mut b = a.clone();
+        a.reset(1);
+        b.reset(1);
+        a.step(&[0.5]).unwrap();
+        b.step(&[0.5]).unwrap();
+        for bad in [vec![f64::NAN], vec![0.1, 0.2], vec![], vec![f64::INFINITY]] {
+            let e = a.step(&bad).unwrap_err();
+            assert!(matches!(e, GliderError::InvalidAction(_)), "{e}");
+        }
+        a.step(&[0.5]).unwrap();
+        b.step(&[0.5]).unwrap();
+        assert_eq!(a.observation(), b.observation());
+        assert_eq!(a.state(), b.state());
+    }
+
+    #[test]
+    fn out_of_range_action_is_clipped() {
+        let mut a = env(json!({"scenario": "paper-case2"}));
+        let mut b = a.clone();
+        a.reset(1);
+        b.reset(1);
+        a.step(&[7.0]).unwrap();
+        b.step(&[1.0]).unwrap();
+        assert_eq!(a.observation(), b.observation());
+        assert_eq!(a.applied().0, 0.5);
+    }
+
+    #[test]
+    fn step_needs_reset() {
+        let mut e = env(json!({"scenario": {"base": "paper-case2", "duration_s": 3.0}}));
+        assert_eq!(e.step(&[0.0]).unwrap_err(), GliderError::NotReset);
+        e.reset(0);
+        assert!(!e.step(&[1.0]).unwrap().truncated);
+        assert!(!e.step(&[1.0]).unwrap().truncated);
+        assert!(e.step(&[1.0]).unwrap().truncated);
+        assert!(matches!(e.step(&[1.0]), Err(GliderError::EpisodeEnded(_))));
+        e.reset(0);
+        assert!(e.step(&[1.0]).is_ok());
+    }
+
+    #[test]
+    fn surfacing_terminates_with_reason() {
+        let mut e = env(json!({"scenario": "paper-case2"}));
+        e.reset(0);
+        let o = e.step(&[-1.0]).unwrap();
+        assert!(o.terminated && !o.truncated);
+        assert_eq!(o.termination, Some(Termination::Surfaced));
+        assert!(o.reward < -100.0);
+        assert!(e.observation().iter().all(|v| v.is_finite()));
+    }
+
+    #[test]
+    fn blow_up_is_caught_not_returned() {
+        // an absurd buoyancy range drives w past the envelope within a step
+        let mut e =
+            env(json!({"scenario": {"base": "paper-case2", "u1_limits_kg": [-500.0, 500.0]}}));
+        e.reset(0);
+        let mut term = None;
+        for _ in 0..100 {
+            let o = e.step(&[1.0]).unwrap();
+            if o.terminated {
+                term = o.termination;
+                break;
+            }
+        }
+        assert_eq!(term, Some(Termination::SpeedEnvelope));
+        let (lo, hi) = e.observation_bounds();
+        for (i, v) in e.observation().iter().enumerate() {
+            assert!(v.is_finite() && *v >= lo[i] && *v <= hi[i]);
+        }
+    }
+
+    /// The pitch autopilot brings pitch from rest to −1 rad, holds it in the dive and after the
+    /// glider has stopped at depth, in both presets (MODEL.md's hazard).
+    #[test]
+    fn autopilot_holds_pitch_after_stopping() {
+        for preset in ["literal", "rigid-body"] {
+            let mut e = env(
+                json!({"scenario": {"base": "paper-case2", "duration_s": 900.0},
+                                   "params": preset, "control_dt": 0.1}),
+            );
+            e.reset(0);
+            let mut worst_late: f64 = 0.0;
+            for k in 0..9000 {
+                // a depth PD (0.05 kg/m on the error, 1 kg·s/m on ż) that stops the glider
+                let obs = e.observation().to_vec();
+                let a = e.action_for_u1(0.05 * obs[2] - 1.0 * obs[3]);
+                let o = e.step(&[a]).unwrap();
+                assert!(
+                    !o.terminated,
+                    "{preset}: terminated {:?} at step {k}",
+                    o.termination
+                );
+                if k > 3000 {
+                    worst_late = worst_late.max((e.state()[THETA] + 1.0).abs());
+                }
+            }
+            assert!(
+                (e.state()[Z] - 100.0).abs() < 1.0,
+                "{preset}: z = {}",
+                e.state()[Z]
+            );
+            assert!(e.state()[U].abs() < 0.05, "{preset}: still moving");
+            assert!(worst_late < 0.02, "{preset}: pitch error {worst_late}");
+        }
+    }
+
+    #[test]
+    fn validation_errors_name_the_field() {
+        for (opts, field) in [
+            (json!({"control_dt": 0.015}), "control_dt"),
+            (json!({"physics_dt": 0.0}), "physics_dt"),
+            (json!({"physics_dt": -1.0}), "physics_dt"),
+            (json!({"control_dt": "x"}), "control_dt"),
+            (json!({"action_mode": "thrust"}), "buoyancy"),
+            (json!({"bogus": 1}), "scenario"),
+            (json!({"reward": {"depth_scale_m": 0.0}}), "depth_scale_m"),
+            (json!({"reward": {"nope": 1.0}}), "nope"),
+            (json!({"autopilot": {"kp": "nan"}}), "autopilot"),
+            (json!({"params": {"m_f3": 0.0}}), "m_f3"),
+            (json!({"scenario": {"max_depth_m": -5.0}}), "max_depth_m"),
+        ] {
+            let e = GliderEnv::from_json(&opts).unwrap_err().to_string();
+            assert!(e.contains(field), "{opts}: {e}");
+        }
+    }
+
+    #[test]
+    fn serde_round_trip_continues_identically() {
+        let mut a = env(json!({"scenario": {"base": "random", "depth_noise_std_m": 0.2}}));
+        a.reset(5);
+        for _ in 0..10 {
+            a.step(&[0.7]).unwrap();
+        }
+        let s = serde_json::to_string(&a).unwrap();
+        let mut b: GliderEnv = serde_json::from_str(&s).unwrap();
+        for _ in 0..20 {
+            a.step(&[0.1]).unwrap();
+            b.step(&[0.1]).unwrap();
+            assert_eq!(a.observation(), b.observation());
+        }
+    }
+}

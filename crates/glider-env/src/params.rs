@@ -197,7 +197,7 @@ impl GliderParams {
     /// Moving-mass offset that balances the pitch moment of a glider at rest at pitch θ
     /// (q̇ = 0 with u = w = 0 and m_b·r_b1 = 0): r_p1 = −R_p·tan θ.
     pub fn static_trim_u2(&self, theta: f64) -> f64 {
-        -self.r_p * theta.tan()
+        0.0 - self.r_p * theta.tan()
     }
 }
 

@@ -565,7 +565,11 @@ impl Scenario {
     /// d(t) of all bursts.
     #[inline(always)]
     pub fn disturbance_at(&self, t: f64) -> f64 {
-        self.disturbance.bursts.iter().map(|b| b.value(t)).sum()
+        // start from +0.0 (an empty f64 sum is −0.0)
+        self.disturbance
+            .bursts
+            .iter()
+            .fold(0.0, |acc, b| acc + b.value(t))
     }
 }
 

@@ -1,3 +1,222 @@
+//! The thin PyO3 binding: `glider_gym._core`. All behaviour lives in `glider-env` and
+//! `glider-controllers`; this crate converts types and errors, nothing else.
+
+use glider_env::dynamics::STATE_NAMES;
+use glider_env::env::OBS_NAMES;
+use glider_env::{GliderEnv, GliderError, StepOutcome};
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use serde_json::Value;
+
+pub(crate) fn to_py_err(e: GliderError) -> PyErr {
+    if e.is_value_error() {
+        PyValueError::new_err(e.to_string())
+    } else {
+        PyRuntimeError::new_err(e.to_string())
+    }
+}
+
+pub(crate) fn parse_json(what: &str, s: &str) -> PyResult<Value> {
+    serde_json::from_str(s)
+        .map_err(|e| PyValueError::new_err(format!("invalid JSON for {what}: {e}")))
+}
+
+/// Read an action as contiguous f64 values, whatever array-like the caller gave.
+pub(crate) fn action_values(action: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f64>>() {
+        if let Ok(s) = a.as_slice() {
+            return Ok(s.to_vec());
+        }
+    }
+    let np = action.py().import("numpy")?;
+    let arr = np.call_method1("asarray", (action, "float64"))?;
+    let ndim: usize = arr.getattr("ndim")?.extract()?;
+    if ndim != 1 {
+        let shape = arr.getattr("shape")?.str()?.to_string();
+        return Err(PyValueError::new_err(format!(
+            "invalid action: expected a 1-d array, got shape {shape}"
+        )));
+    }
+    let a: PyReadonlyArray1<'_, f64> = np.call_method1("ascontiguousarray", (arr,))?.extract()?;
+    Ok(a.as_slice()?.to_vec())
+}
+
+/// The environment core. Python's `GliderDepthEnv` wraps it.
+#[pyclass(module = "glider_gym._core", name = "GliderCore")]
+pub struct GliderCore {
+    env: GliderEnv,
+}
+
+pub(crate) fn info_dict<'py>(
+    py: Python<'py>,
+    env: &GliderEnv,
+    outcome: Option<&StepOutcome>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let i = env.info();
+    let d = PyDict::new(py);
+    d.set_item("t", i.t)?;
+    let s = PyDict::new(py);
+    for (k, name) in STATE_NAMES.iter().enumerate() {
+        s.set_item(*name, i.state[k])?;
+    }
+    d.set_item("state", s)?;
+    d.set_item("u1", i.u1)?;
+    d.set_item("u2", i.u2)?;
+    d.set_item("disturbance", i.disturbance)?;
+    d.set_item("target_depth", i.target_depth)?;
+    d.set_item("pitch_reference", i.pitch_reference)?;
+    if let Some(t) = outcome.and_then(|o| o.termination) {
+        d.set_item("termination", t.as_str())?;
+    }
+    Ok(d)
+}
+
+#[pymethods]
+impl GliderCore {
+    /// Build from a JSON object of options (see `option_names()`).
+    #[new]
+    fn new(options_json: &str) -> PyResult<Self> {
+        let v = parse_json("options", options_json)?;
+        Ok(GliderCore {
+            env: GliderEnv::from_json(&v).map_err(to_py_err)?,
+        })
+    }
+
+    /// Start an episode with `seed`; returns (observation, info).
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        seed: u64,
+    ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
+        let obs = PyArray1::from_slice(py, self.env.reset(seed));
+        Ok((obs, info_dict(py, &self.env, None)?))
+    }
+
+    /// One control step; returns (observation, reward, terminated, truncated, info).
+    #[allow(clippy::type_complexity)]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        action: &Bound<'py, PyAny>,
+    ) -> PyResult<(
+        Bound<'py, PyArray1<f64>>,
+        f64,
+        bool,
+        bool,
+        Bound<'py, PyDict>,
+    )> {
+        let a = action_values(action)?;
+        let o = self.env.step(&a).map_err(to_py_err)?;
+        let obs = PyArray1::from_slice(py, self.env.observation());
+        Ok((
+            obs,
+            o.reward,
+            o.terminated,
+            o.truncated,
+            info_dict(py, &self.env, Some(&o))?,
+        ))
+    }
+
+    #[getter]
+    fn obs_low<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.env.observation_bounds().0)
+    }
+    #[getter]
+    fn obs_high<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_slice(py, self.env.observation_bounds().1)
+    }
+    #[getter]
+    fn obs_names(&self) -> Vec<&'static str> {
+        OBS_NAMES[..self.env.obs_dim()].to_vec()
+    }
+    #[getter]
+    fn action_dim(&self) -> usize {
+        self.env.action_dim()
+    }
+    #[getter]
+    fn max_episode_steps(&self) -> u64 {
+        self.env.max_episode_steps()
+    }
+    #[getter]
+    fn substeps(&self) -> usize {
+        self.env.substeps_per_step()
+    }
+    #[getter]
+    fn time(&self) -> f64 {
+        self.env.time()
+    }
+    #[getter]
+    fn u1_limits(&self) -> (f64, f64) {
+        let l = self.env.config().scenario.u1_limits_kg;
+        (l[0], l[1])
+    }
+    #[getter]
+    fn u2_limits(&self) -> (f64, f64) {
+        let l = self.env.config().scenario.u2_limits_m;
+        (l[0], l[1])
+    }
+    /// The full effective configuration, as JSON.
+    fn config_json(&self) -> PyResult<String> {
+        serde_json::to_string(self.env.config()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+    /// The world the last reset drew (seed, realised scenario, parameters), as JSON.
+    fn world_json(&self) -> PyResult<String> {
+        serde_json::to_string(self.env.world()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+    /// The whole state (for pickling): restoring it reproduces the next steps exactly.
+    fn to_json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.env).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+    #[staticmethod]
+    fn from_json(state: &str) -> PyResult<Self> {
+        let env: GliderEnv = serde_json::from_str(state)
+            .map_err(|e| PyValueError::new_err(format!("invalid GliderCore state: {e}")))?;
+        Ok(GliderCore { env })
+    }
+}
+
+/// Facts defined once in Rust and read by Python.
+#[pyfunction]
+fn metadata(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("env_id", glider_env::ENV_ID)?;
+    d.set_item("scenarios", glider_env::scenario::SCENARIOS.to_vec())?;
+    d.set_item("default_scenario", glider_env::scenario::DEFAULT_SCENARIO)?;
+    d.set_item("presets", glider_env::params::PRESETS.to_vec())?;
+    d.set_item("default_preset", glider_env::params::DEFAULT_PRESET)?;
+    d.set_item("options", glider_env::config::OPTIONS.to_vec())?;
+    d.set_item("action_modes", glider_env::config::ACTION_MODES.to_vec())?;
+    d.set_item("param_fields", glider_env::GliderParams::field_names())?;
+    d.set_item("obs_names", OBS_NAMES.to_vec())?;
+    d.set_item("state_names", STATE_NAMES.to_vec())?;
+    d.set_item("version", env!("CARGO_PKG_VERSION"))?;
+    Ok(d)
+}
+
+/// A named scenario (or any scenario spec) as JSON, validated.
+#[pyfunction]
+fn scenario_json(spec_json: &str) -> PyResult<String> {
+    let v = parse_json("scenario", spec_json)?;
+    let s = glider_env::Scenario::from_spec(&v).map_err(to_py_err)?;
+    serde_json::to_string(&s).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
+/// Parameters (a preset name or overrides) as JSON, validated.
+#[pyfunction]
+fn params_json(spec_json: &str) -> PyResult<String> {
+    let v = parse_json("params", spec_json)?;
+    let p = glider_env::GliderParams::from_spec(&v).map_err(to_py_err)?;
+    serde_json::to_string(&p).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 #[pymodule]
-fn _core(_m: &Bound<'_, PyModule>) -> PyResult<()> { Ok(()) }
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<GliderCore>()?;
+    m.add_function(wrap_pyfunction!(metadata, m)?)?;
+    m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
+    m.add_function(wrap_pyfunction!(params_json, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

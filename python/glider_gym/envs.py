@@ -1,0 +1,260 @@
+"""`GliderDepth-v0`: depth control of an underwater glider (Wang et al. 2021, eq. 5)."""
+
+from __future__ import annotations
+
+import json
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from glider_gym import _core
+from glider_gym._options import options_json
+
+_META = _core.metadata()
+
+
+class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
+    """
+    ## Description
+
+    An underwater glider in the vertical plane must dive to, and hold, a reference depth. It
+    has no propeller: it changes its net buoyancy with an oil pump (U1, kg) and pitches by
+    sliding an internal mass (U2, m). The dynamics are equation (5) of Wang, Yu, Li, Yao and
+    Lian, "Vertical Profile Diving and Floating Motion Control of the Underwater Glider Based
+    on Fuzzy Adaptive LADRC Algorithm" (JMSE 2021), with the Sea-Wing parameters of its
+    Table 3, integrated by fixed-step RK4 in Rust. The actuators saturate (±0.5 kg, ±0.05 m
+    by default), the moving mass lags (first order, 2 s), and the sea pushes back with
+    sinusoidal disturbance bursts added to the net buoyancy.
+
+    ## Action Space
+
+    `action_mode="buoyancy"` (default): `Box(-1, 1, (1,), float64)`, scaled linearly onto the
+    scenario's U1 limits; a pitch autopilot (PID with trim feed-forward) drives U2 to the
+    scenario's pitch reference. `action_mode="direct"`: `Box(-1, 1, (2,), float64)` scaled
+    onto [U1, U2] limits, no autopilot. Finite actions outside the box are clipped to it, as
+    Pendulum does; non-finite actions or actions of the wrong shape raise `ValueError` and
+    leave the environment untouched. The action is held over `control_dt` (zero-order hold).
+
+    ## Observation Space
+
+    `Box(low, high, (8,), float64)` (10 with `observe_velocities=True`); values are clipped to
+    the bounds (the true state is in `info["state"]`).
+
+    | Num | Observation                          | Min               | Max              | Unit  |
+    |-----|--------------------------------------|-------------------|------------------|-------|
+    | 0   | depth (with sensor noise, if any)    | -10               | max_depth + 10   | m     |
+    | 1   | target depth                         | 0                 | max_depth        | m     |
+    | 2   | depth error = target − depth         | -(max_depth + 20) | max_depth + 20   | m     |
+    | 3   | vertical speed ż (positive down)     | -max_speed        | max_speed        | m/s   |
+    | 4   | pitch θ (positive nose up)           | -π/2              | π/2              | rad   |
+    | 5   | pitch rate q                         | -5                | 5                | rad/s |
+    | 6   | applied net buoyancy U1              | U1 min            | U1 max           | kg    |
+    | 7   | applied moving-mass offset U2        | U2 min            | U2 max           | m     |
+    | 8   | surge velocity u (optional)          | -max_speed        | max_speed        | m/s   |
+    | 9   | heave velocity w (optional)          | -max_speed        | max_speed        | m/s   |
+
+    ## Transition Dynamics
+
+    State (x, z, θ, q, u, w) follows eq. (5) with m_b = U1 + d(t) and r_p1 = U2, integrated by
+    RK4 at `physics_dt` (0.01 s); `control_dt / physics_dt` substeps per `step` (100 by
+    default). The actuators saturate at the scenario's limits and may lag (first order) and be
+    rate-limited. With `params="literal"` (default) the masses are Table 3's as eq. (5) prints
+    them; `params="rigid-body"` uses the rigid-body totals (see docs/model.md).
+
+    ## Rewards
+
+    Per step, with e the true depth error, ΣΔU the actuator travel over the step:
+
+        r = −[ depth_weight·(|e| / depth_scale_m)·control_dt
+               + pump_weight·Σ|ΔU1| / (U1 range) + mass_weight·Σ|ΔU2| / (U2 range) ]
+
+    (defaults 1, 10 m, 0.5, 0.05). On termination it also subtracts `termination_penalty`
+    (100) plus `depth_weight·(|e|/depth_scale_m)·t_left`, the cost of holding the final error
+    for the rest of the episode, so ending early never pays. Set with `reward={...}`.
+
+    ## Starting State
+
+    At rest (u = w = q = 0) at the scenario's initial depth (0 m) and pitch (0 rad), with U1 = 0
+    and U2 at the static balance of that pitch. What the seed draws (targets, disturbances,
+    coefficient factors) is in `env.unwrapped.scenario` after `reset`.
+
+    ## Episode End
+
+    1. Termination: the state is not finite (the last finite state is kept).
+    2. Termination: |u|, |w| or |ż| exceeds `max_speed_m_s` (3 m/s): eq. (5) has left its
+       validity envelope (brief backward flight alone does not end an episode).
+    3. Termination: |θ| ≥ π/2.
+    4. Termination: the glider surfaces (depth < 0 m).
+    5. Termination: depth exceeds `max_depth_m` (300 m).
+    6. Truncation: the scenario's duration (600 s for `random`, i.e. 600 steps).
+
+    `info["termination"]` names the reason (`non_finite_state`, `speed_envelope`,
+    `pitch_limit`, `surfaced`, `max_depth`).
+
+    ## Arguments
+
+    ```python
+    import gymnasium as gym
+    import glider_gym
+    env = gym.make("GliderDepth-v0", scenario="paper-case3", params="literal", control_dt=1.0)
+    ```
+
+    | Parameter            | Type             | Default      | Description                                                  |
+    |----------------------|------------------|--------------|--------------------------------------------------------------|
+    | `scenario`           | str, dict, path  | `"random"`   | `random`, `paper-case1..3`, `sawtooth`, a dict (optionally with `"base"`) or a JSON file |
+    | `params`             | str or dict      | `"literal"`  | a preset (`literal`, `rigid-body`) or overrides by symbol, with optional `"preset"` |
+    | `control_dt`         | float            | 1.0          | seconds per `step`; a whole multiple of `physics_dt`         |
+    | `physics_dt`         | float            | 0.01         | RK4 step, s                                                  |
+    | `action_mode`        | str              | `"buoyancy"` | `buoyancy` or `direct`                                       |
+    | `reward`             | dict             | see Rewards  | reward coefficients                                          |
+    | `autopilot`          | dict             | kp 0.2, ki 0.005, kd 1.0, feedforward "glide" | pitch PID on U2               |
+    | `observe_velocities` | bool             | False        | append u, w to the observation                               |
+    | `render_mode`        | str              | None         | `rgb_array` or `human`                                       |
+
+    The registered `max_episode_steps` is 600 (the default 600 s at 1 s per step); for other
+    scenarios or `control_dt`, `glider_gym.make(...)` sets it from the scenario, or pass
+    `max_episode_steps=env.unwrapped.max_steps` to `gymnasium.make`.
+
+    ## Vectorized environment
+
+    `gymnasium.make_vec("GliderDepth-v0", num_envs=N, vectorization_mode="vector_entry_point")`
+    and `glider_gym.sb3.GliderVecEnv(N)` step N environments in Rust.
+
+    ## Version History
+
+    * v0: Initial version.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
+
+    def __init__(
+        self,
+        scenario: str | dict[str, Any] | None = None,
+        params: str | dict[str, Any] | None = None,
+        control_dt: float | None = None,
+        physics_dt: float | None = None,
+        action_mode: str | None = None,
+        reward: dict[str, float] | None = None,
+        autopilot: dict[str, Any] | None = None,
+        observe_velocities: bool | None = None,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"unknown render_mode {render_mode!r}; valid choices: "
+                f"{', '.join(self.metadata['render_modes'])} or None"
+            )
+        self._options = dict(
+            scenario=scenario,
+            params=params,
+            control_dt=control_dt,
+            physics_dt=physics_dt,
+            action_mode=action_mode,
+            reward=reward,
+            autopilot=autopilot,
+            observe_velocities=observe_velocities,
+        )
+        self._core = _core.GliderCore(options_json(**self._options))
+        self.render_mode = render_mode
+        self._setup_spaces()
+        self._history: dict[str, list[float]] | None = None
+        self._figure: Any = None
+
+    def _setup_spaces(self) -> None:
+        core = self._core
+        self.observation_space = spaces.Box(core.obs_low, core.obs_high, dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (core.action_dim,), dtype=np.float64)
+        self.max_steps: int = core.max_episode_steps
+        self.obs_names: list[str] = list(core.obs_names)
+        config = json.loads(core.config_json())
+        self.control_dt: float = config["control_dt"]
+        self.physics_dt: float = config["physics_dt"]
+        self.u1_limits: tuple[float, float] = core.u1_limits
+        self.u2_limits: tuple[float, float] = core.u2_limits
+
+    @property
+    def config(self) -> dict[str, Any]:
+        """The full effective configuration (scenario spec, parameters, options)."""
+        return json.loads(self._core.config_json())
+
+    @property
+    def scenario(self) -> dict[str, Any]:
+        """The realised scenario of the current episode: what the reset seed drew."""
+        return json.loads(self._core.world_json())["scenario"]
+
+    @property
+    def world(self) -> dict[str, Any]:
+        """Seed, realised scenario, parameters and hydrodynamic factors of this episode."""
+        return json.loads(self._core.world_json())
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(
+                f"unknown reset option(s) {sorted(options)}; GliderDepth-v0 takes none "
+                "(pass scenario/params to gymnasium.make)"
+            )
+        episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
+        obs, info = self._core.reset(episode_seed)
+        if self.render_mode is not None:
+            self._history = {k: [] for k in ("t", "depth", "target", "pitch", "u1", "u2")}
+            self._record(info)
+        return obs, info
+
+    def step(
+        self, action: np.ndarray
+    ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        out = self._core.step(action)
+        if self._history is not None:
+            self._record(out[4])
+            if self.render_mode == "human":
+                self.render()
+        return out
+
+    def _record(self, info: dict[str, Any]) -> None:
+        h = self._history
+        assert h is not None
+        h["t"].append(info["t"])
+        h["depth"].append(info["state"]["z"])
+        h["target"].append(info["target_depth"])
+        h["pitch"].append(info["state"]["theta"])
+        h["u1"].append(info["u1"])
+        h["u2"].append(info["u2"])
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn(
+                "You are calling render method without specifying any render mode. "
+                'Pass render_mode="rgb_array" or "human" to gymnasium.make.'
+            )
+            return None
+        from glider_gym.render import draw_episode
+
+        self._figure, image = draw_episode(
+            self._history or {}, self._figure, human=self.render_mode == "human"
+        )
+        return image if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if self._figure is not None:
+            import matplotlib.pyplot as plt
+
+            plt.close(self._figure)
+            self._figure = None
+
+    # Pickling: the Rust core's whole state travels as JSON, so a restored env continues
+    # exactly where the original would.
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        state["_core"] = self._core.to_json()
+        state["_figure"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        state = dict(state)
+        state["_core"] = _core.GliderCore.from_json(state["_core"])
+        self.__dict__.update(state)

@@ -50,7 +50,11 @@ pub fn non_negative(field: &str, v: f64) -> Result<f64, ControllerError> {
     if v.is_finite() && v >= 0.0 {
         Ok(v)
     } else {
-        Err(ControllerError::invalid(field, v, "must be finite and >= 0"))
+        Err(ControllerError::invalid(
+            field,
+            v,
+            "must be finite and >= 0",
+        ))
     }
 }
 
@@ -59,6 +63,10 @@ pub fn nonzero(field: &str, v: f64) -> Result<f64, ControllerError> {
     if v.is_finite() && v != 0.0 {
         Ok(v)
     } else {
-        Err(ControllerError::invalid(field, v, "must be finite and != 0"))
+        Err(ControllerError::invalid(
+            field,
+            v,
+            "must be finite and != 0",
+        ))
     }
 }

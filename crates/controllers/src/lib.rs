@@ -4,6 +4,11 @@
 //! control period with the reference and the measurement, returning the output *and* its parts
 //! (as the `pid` crate does), so a caller can log what each term contributed.
 //!
+//! The paper's depth controllers (Section 3; Tables 1, 2, 4): [`Pid`], [`Ladrc`] (the
+//! tracking differentiator [`td`], observer [`leso`] and feedback law [`lsef`]) and the
+//! fuzzy-adaptive [`Fladrc`] (tuner in [`fuzzy`]). [`ReferenceController`] builds any of
+//! them by name from JSON overrides.
+//!
 //! ```
 //! use glider_controllers::{Controller, Pid, PidConfig};
 //! let mut pid = Pid::new(PidConfig { kp: 0.08, ki: 1.0e-6, kd: 0.0, dt: 0.01, ..PidConfig::default() }).unwrap();
@@ -13,10 +18,24 @@
 //! ```
 
 pub mod error;
+pub mod fladrc;
+pub mod fuzzy;
+pub mod ladrc;
+pub mod leso;
+pub mod lsef;
 pub mod pid;
+pub mod reference;
+pub mod td;
 
 pub use error::ControllerError;
+pub use fladrc::{EcSource, Fladrc, FladrcConfig};
+pub use fuzzy::{FuzzyConfig, FuzzyTuner};
+pub use ladrc::{InitMode, Ladrc, LadrcConfig, ObserverInput};
+pub use leso::{Leso, LesoConfig};
+pub use lsef::{ControlLaw, Lsef};
 pub use pid::{Pid, PidConfig};
+pub use reference::ReferenceController;
+pub use td::{fhan, TdConfig, TrackingDifferentiator};
 
 /// What one `update` produced: the output (before the plant's saturation) and the named
 /// contributions that make it up.

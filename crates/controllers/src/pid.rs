@@ -43,7 +43,9 @@ impl PidConfig {
         finite("ki", self.ki)?;
         finite("kd", self.kd)?;
         positive("dt", self.dt)?;
-        if self.output_min.is_nan() || self.output_max.is_nan() || self.output_min >= self.output_max
+        if self.output_min.is_nan()
+            || self.output_max.is_nan()
+            || self.output_min >= self.output_max
         {
             return Err(ControllerError::invalid(
                 "output_min/output_max",

@@ -211,12 +211,39 @@ fn params_json(spec_json: &str) -> PyResult<String> {
     serde_json::to_string(&p).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
+/// Benchmark helper: run `steps` control steps of a fresh env natively (no Python in the loop),
+/// GIL released, with a fixed action (resetting with seed+1 when an episode ends). Returns
+/// (seconds, physics substeps run).
+#[pyfunction]
+fn bench_native(py: Python<'_>, options_json: &str, steps: u64, seed: u64, action: f64) -> PyResult<(f64, u64)> {
+    let v = parse_json("options", options_json)?;
+    let mut env = GliderEnv::from_json(&v).map_err(to_py_err)?;
+    let a = vec![action; env.action_dim()];
+    Ok(py.allow_threads(move || {
+        let mut seed = seed;
+        env.reset(seed);
+        let start = std::time::Instant::now();
+        let mut substeps = 0u64;
+        for _ in 0..steps {
+            let before = env.time();
+            let o = env.step(&a).expect("valid action");
+            substeps += ((env.time() - before) / env.config().physics_dt).round() as u64;
+            if o.terminated || o.truncated {
+                seed += 1;
+                env.reset(seed);
+            }
+        }
+        (start.elapsed().as_secs_f64(), substeps)
+    }))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<GliderCore>()?;
     m.add_function(wrap_pyfunction!(metadata, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(params_json, m)?)?;
+    m.add_function(wrap_pyfunction!(bench_native, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

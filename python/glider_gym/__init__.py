@@ -11,7 +11,9 @@ from typing import Any
 import gymnasium as gym
 
 from glider_gym import _core
+from glider_gym import policies
 from glider_gym.envs import GliderDepthEnv
+from glider_gym.rollout import Episode, rollout
 
 __version__: str = _core.__version__
 ENV_ID: str = _core.metadata()["env_id"]
@@ -41,4 +43,14 @@ def make(**kwargs: Any) -> gym.Env:
 
 register_envs()
 
-__all__ = ["ENV_ID", "GliderDepthEnv", "PRESETS", "SCENARIOS", "make", "register_envs"]
+__all__ = [
+    "ENV_ID",
+    "Episode",
+    "GliderDepthEnv",
+    "PRESETS",
+    "SCENARIOS",
+    "make",
+    "policies",
+    "register_envs",
+    "rollout",
+]

@@ -10,6 +10,7 @@ use std::f64::consts::FRAC_PI_2;
 use crate::config::{ActionMode, EnvConfig, Feedforward};
 use crate::dynamics::{glide_trim_u2, rk4_step, steady_glide, Glider, State, Q, THETA, U, W, Z};
 use crate::error::{GliderError, Result};
+use crate::metrics::{EpisodeAcc, EpisodeMetrics, SegmentAcc};
 use crate::params::GliderParams;
 use crate::scenario::Scenario;
 
@@ -200,6 +201,9 @@ pub struct GliderEnv {
     status: Status,
     obs: Vec<f64>,
     last_disturbance: f64,
+    /// Control metrics, accumulated every substep when enabled.
+    metrics: Option<EpisodeAcc>,
+    termination_time: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -250,6 +254,8 @@ impl GliderEnv {
             status: Status::NotReset,
             obs: vec![0.0; obs_dim],
             last_disturbance: 0.0,
+            metrics: None,
+            termination_time: None,
             cfg,
         };
         env.reset(0);
@@ -332,8 +338,54 @@ impl GliderEnv {
         });
         self.last_disturbance = s.disturbance_at(0.0);
         self.status = Status::Running;
+        self.termination_time = None;
+        if self.metrics.is_some() {
+            let mut acc = EpisodeAcc::new();
+            acc.current = Some(self.segment_acc(0));
+            self.metrics = Some(acc);
+        }
         self.write_obs();
         &self.obs
+    }
+
+    /// Switch the per-substep control metrics on or off (off by default: training does not pay
+    /// for them). Takes effect at the next reset.
+    pub fn set_metrics(&mut self, on: bool) {
+        self.metrics = on.then(EpisodeAcc::new);
+    }
+
+    /// The metrics of the current (or just finished) episode, if enabled.
+    pub fn episode_metrics(&self) -> Option<EpisodeMetrics> {
+        let acc = self.metrics.as_ref()?;
+        let term = match self.status {
+            Status::Ended {
+                terminated: Some(t),
+            } => Some((t.as_str(), self.termination_time.unwrap_or(0.0))),
+            _ => None,
+        };
+        Some(acc.finish(self.world.scenario.duration_s, term))
+    }
+
+    fn segment_acc(&self, seg: usize) -> SegmentAcc {
+        let s = &self.world.scenario;
+        let start = s.schedule[seg].t_s;
+        let end = s.schedule.get(seg + 1).map_or(s.duration_s, |n| n.t_s);
+        let onset = s
+            .disturbance
+            .bursts
+            .iter()
+            .map(|b| b.onset_s)
+            .filter(|&o| o >= start && o < end)
+            .fold(None, |acc: Option<f64>, o| {
+                Some(acc.map_or(o, |a| a.min(o)))
+            });
+        SegmentAcc::new(
+            self.time().max(start),
+            end,
+            self.state[Z],
+            s.schedule[seg].depth_m,
+            onset,
+        )
     }
 
     fn feedforward(&self, segment: usize) -> f64 {
@@ -464,6 +516,15 @@ impl GliderEnv {
         while self.segment + 1 < sched.len() && t >= sched[self.segment + 1].t_s {
             self.segment += 1;
             self.ff = self.feedforward(self.segment);
+            if self.metrics.is_some() {
+                let next = self.segment_acc(self.segment);
+                if let Some(acc) = self.metrics.as_mut() {
+                    if let Some(cur) = acc.current.take() {
+                        acc.done.push(cur.finish(false));
+                    }
+                    acc.current = Some(next);
+                }
+            }
         }
         let u2_cmd = match u2_direct {
             Some(v) => v,
@@ -489,6 +550,25 @@ impl GliderEnv {
         let term = self.check_envelope();
         if term == Some(Termination::NonFiniteState) {
             self.state = prev;
+        }
+        if let Some(acc) = self.metrics.as_mut() {
+            if let Some(cur) = acc.current.as_mut() {
+                let l1 = self.u1.limits;
+                let l2 = self.u2.limits;
+                let (v1, v2) = (self.u1.value, self.u2.value);
+                cur.update(
+                    self.n as f64 * dt,
+                    dt,
+                    self.state[Z],
+                    dp,
+                    dm,
+                    v1 <= l1[0] || v1 >= l1[1],
+                    v2 <= l2[0] || v2 >= l2[1],
+                );
+            }
+        }
+        if term.is_some() {
+            self.termination_time = Some(self.n as f64 * dt);
         }
         (dp, dm, term)
     }

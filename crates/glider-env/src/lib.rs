@@ -6,7 +6,9 @@ pub mod config;
 pub mod dynamics;
 pub mod env;
 pub mod error;
+pub mod metrics;
 pub mod params;
+pub mod rollout;
 pub mod scenario;
 
 pub use config::{ActionMode, AutopilotConfig, EnvConfig, Feedforward, RewardConfig};

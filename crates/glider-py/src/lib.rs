@@ -1,6 +1,8 @@
 //! The thin PyO3 binding: `glider_gym._core`. All behaviour lives in `glider-env` and
 //! `glider-controllers`; this crate converts types and errors, nothing else.
 
+mod policy;
+
 use glider_env::dynamics::STATE_NAMES;
 use glider_env::env::OBS_NAMES;
 use glider_env::{GliderEnv, GliderError, StepOutcome};
@@ -215,7 +217,13 @@ fn params_json(spec_json: &str) -> PyResult<String> {
 /// GIL released, with a fixed action (resetting with seed+1 when an episode ends). Returns
 /// (seconds, physics substeps run).
 #[pyfunction]
-fn bench_native(py: Python<'_>, options_json: &str, steps: u64, seed: u64, action: f64) -> PyResult<(f64, u64)> {
+fn bench_native(
+    py: Python<'_>,
+    options_json: &str,
+    steps: u64,
+    seed: u64,
+    action: f64,
+) -> PyResult<(f64, u64)> {
     let v = parse_json("options", options_json)?;
     let mut env = GliderEnv::from_json(&v).map_err(to_py_err)?;
     let a = vec![action; env.action_dim()];
@@ -244,6 +252,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(params_json, m)?)?;
     m.add_function(wrap_pyfunction!(bench_native, m)?)?;
+    m.add_class::<policy::PyReferencePolicy>()?;
+    m.add_function(wrap_pyfunction!(policy::rollout, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -244,7 +244,11 @@ mod tests {
                     o.parts.get("alpha1").unwrap(),
                     o.parts.get("alpha2").unwrap(),
                 );
-                assert!((0.25..=1.0).contains(&a1) && (0.75..=3.0).contains(&a2));
+                let (r1, r2) = (
+                    crate::fuzzy::DEFAULT_ALPHA1_RANGE,
+                    crate::fuzzy::DEFAULT_ALPHA2_RANGE,
+                );
+                assert!((r1[0]..=r1[1]).contains(&a1) && (r2[0]..=r2[1]).contains(&a2));
                 assert_eq!(c.gains(), (a1, a2));
                 let sum = o.parts.get("u0").unwrap() + o.parts.get("z3_comp").unwrap();
                 assert!((sum - o.output).abs() <= 1e-9 * o.output.abs().max(1.0));

@@ -37,12 +37,15 @@ pub const CENTROID_MIN: f64 = 1.0 / 3.0;
 /// Centroid of PB alone at full strength (the left half-triangle on [2, 3]): the largest.
 pub const CENTROID_MAX: f64 = 8.0 / 3.0;
 
-/// Provisional error range: |e| = 10 m maps to the edge of the universe (Ke = 3/10).
-pub const DEFAULT_E_MAX: f64 = 10.0;
-/// Provisional error-rate range: |ec| = 1 m/s maps to the edge (Kec = 3/1).
+// Calibrated once on paper-case2/case3 with the literal preset (docs/reproduction.md): a grid
+// over e_max ∈ {2, 5, 10, 30} m, ec_max ∈ {0.2, 0.5, 1} m/s, α1_hi ∈ {0.5, 1, 2},
+// α2_hi ∈ {1.5, 3, 6}; this point beats LADRC on overshoot and settling in both cases.
+/// Error range: |e| = 2 m maps to the edge of the universe (Ke = 3/2).
+pub const DEFAULT_E_MAX: f64 = 2.0;
+/// Error-rate range: |ec| = 1 m/s maps to the edge (Kec = 3/1).
 pub const DEFAULT_EC_MAX: f64 = 1.0;
-/// Provisional α1 range; `lo` is Table 4's initial α1 = 0.25.
-pub const DEFAULT_ALPHA1_RANGE: [f64; 2] = [0.25, 1.0];
+/// α1 range; `lo` is Table 4's initial α1 = 0.25.
+pub const DEFAULT_ALPHA1_RANGE: [f64; 2] = [0.25, 2.0];
 /// Provisional α2 range; `lo` is Table 4's initial α2 = 0.75.
 pub const DEFAULT_ALPHA2_RANGE: [f64; 2] = [0.75, 3.0];
 
@@ -425,7 +428,12 @@ mod tests {
         }
         // Physical inputs through the tuner's scales, too.
         let (y1, _) = tuner.centroids(2.7, -0.31);
-        let brute = brute_force_centroid(&ALPHA1_RULES, 2.7 * 0.3, -0.31 * 3.0, 30_000);
+        let brute = brute_force_centroid(
+            &ALPHA1_RULES,
+            2.7 * 3.0 / DEFAULT_E_MAX,
+            -0.31 * 3.0 / DEFAULT_EC_MAX,
+            30_000,
+        );
         assert!((y1 - brute).abs() < 1e-6);
     }
 

@@ -29,9 +29,11 @@ use crate::{ControlOutput, Controller, Parts};
 pub enum ObserverInput {
     /// `clamp(u, u_min, u_max)`: what a saturating actuator actually applies, so z3 does not
     /// absorb the saturation as a fictitious disturbance (and wind up). JSON `"saturated"`.
-    #[default]
     Saturated,
-    /// The raw command u, as a textbook LESO without actuator knowledge. JSON `"commanded"`.
+    /// The raw command u (default). The paper's eq. (8) feeds the LESO `b·u(k)` with u the
+    /// controller output, which Fig. 2 distinguishes from the constrained c = sat(u) of eq.
+    /// (6); it also reproduces MODEL.md's independent LADRC figures. JSON `"commanded"`.
+    #[default]
     Commanded,
 }
 
@@ -91,7 +93,7 @@ impl Default for LadrcConfig {
             beta2: 1820.0,
             beta3: 0.069,
             control_law: ControlLaw::Paper,
-            observer_input: ObserverInput::Saturated,
+            observer_input: ObserverInput::Commanded,
             u_min: -0.5,
             u_max: 0.5,
             init: InitMode::Measurement,

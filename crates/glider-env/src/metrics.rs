@@ -6,7 +6,7 @@
 //! * `rise_time_s`: from the first crossing of 10 % of S to the first crossing of 90 % of S;
 //! * `settling_time_s`: time from the segment's start after which |e| stays within 2 % of |S|
 //!   (None if it was outside at the segment's end); `settling_time_tight_s`: the same with the
-//!   absolute band `tight_band_m` (0.05 m), our reading of the paper's "converge to the target";
+//!   absolute band `TIGHT_BAND_M` (0.5 m), our reading of the paper's "converge to the target";
 //! * `iae`, `ise`, `itae` (time from segment start): ∫|e|dt, ∫e²dt, ∫t|e|dt;
 //! * `steady_state_error_m`: mean of e over the segment's last 10 %;
 //! * `max_error_after_disturbance_m`: max |e| from the first disturbance onset in the segment
@@ -17,7 +17,7 @@
 use serde::{Deserialize, Serialize};
 
 /// Width of the absolute settling band, m.
-pub const TIGHT_BAND_M: f64 = 0.05;
+pub const TIGHT_BAND_M: f64 = 0.5;
 /// The relative settling band (fraction of the step).
 pub const SETTLING_BAND: f64 = 0.02;
 

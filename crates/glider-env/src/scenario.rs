@@ -228,33 +228,30 @@ impl Scenario {
                 },
                 ..dive_100m(name)
             },
-            // Figs. 17–19: dive to 100 m, climb to 20 m, twice, pitch reference flipping sign.
-            "sawtooth" => Scenario {
-                duration_s: 2400.0,
-                schedule: vec![
-                    Setpoint {
-                        t_s: 0.0,
-                        depth_m: 100.0,
-                        pitch_rad: Some(-1.0),
-                    },
-                    Setpoint {
-                        t_s: 600.0,
-                        depth_m: 20.0,
-                        pitch_rad: Some(1.0),
-                    },
-                    Setpoint {
-                        t_s: 1200.0,
-                        depth_m: 100.0,
-                        pitch_rad: Some(-1.0),
-                    },
-                    Setpoint {
-                        t_s: 1800.0,
-                        depth_m: 20.0,
-                        pitch_rad: Some(1.0),
-                    },
-                ],
-                ..dive_100m(name)
-            },
+            // Figs. 17–19: dive to 100 m, climb to 20 m, twice. As the paper's Section 1
+            // describes the conversion, the pitch reference flips 60 s before the depth target
+            // changes, while the glider is stopped: pumping to negative buoyancy while still
+            // nose-down would fly it backward, outside eq. (5)'s validity.
+            "sawtooth" => {
+                let sp = |t_s: f64, depth_m: f64, pitch: f64| Setpoint {
+                    t_s,
+                    depth_m,
+                    pitch_rad: Some(pitch),
+                };
+                Scenario {
+                    duration_s: 2400.0,
+                    schedule: vec![
+                        sp(0.0, 100.0, -1.0),
+                        sp(540.0, 100.0, 1.0),
+                        sp(600.0, 20.0, 1.0),
+                        sp(1140.0, 20.0, -1.0),
+                        sp(1200.0, 100.0, -1.0),
+                        sp(1740.0, 100.0, 1.0),
+                        sp(1800.0, 20.0, 1.0),
+                    ],
+                    ..dive_100m(name)
+                }
+            }
             // Random target depth in [30, 150] m, 0–3 random bursts, strict limits.
             "random" => Scenario {
                 schedule: Vec::new(),

@@ -77,14 +77,15 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Starting State
 
     At rest (u = w = q = 0) at the scenario's initial depth (0 m) and pitch (0 rad), with U1 = 0
-    and U2 at the static balance of that pitch. What the seed draws (targets, disturbances,
+    and U2 at the static balance of that pitch (in both action modes). What the seed draws (targets, disturbances,
     coefficient factors) is in `env.unwrapped.scenario` after `reset`.
 
     ## Episode End
 
     1. Termination: the state is not finite (the last finite state is kept).
-    2. Termination: |u|, |w| or |ż| exceeds `max_speed_m_s` (3 m/s): eq. (5) has left its
-       validity envelope (brief backward flight alone does not end an episode).
+    2. Termination: the speed √(u² + w²), which bounds |u|, |w| and |ż|, exceeds
+       `max_speed_m_s` (3 m/s): eq. (5) has left its validity envelope (a runaway of w or of
+       the vertical speed; brief backward flight alone does not end an episode).
     3. Termination: |θ| ≥ π/2.
     4. Termination: the glider surfaces (depth < 0 m).
     5. Termination: depth exceeds `max_depth_m` (300 m).

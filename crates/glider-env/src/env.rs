@@ -51,7 +51,8 @@ fn stream(seed: u64, id: u64) -> ChaCha8Rng {
 pub enum Termination {
     /// The state became NaN or infinite (the last finite state is kept).
     NonFiniteState,
-    /// |u|, |w| or |ż| beyond `max_speed_m_s`: outside eq. (5)'s validity envelope.
+    /// Speed √(u² + w²) (which bounds |u|, |w| and |ż|) beyond `max_speed_m_s`: outside
+    /// eq. (5)'s validity envelope.
     SpeedEnvelope,
     /// |θ| ≥ π/2.
     PitchLimit,
@@ -326,12 +327,7 @@ impl GliderEnv {
             .params
             .static_trim_u2(s.initial_pitch_rad)
             .clamp(s.u2_limits_m[0], s.u2_limits_m[1]);
-        self.u2
-            .reset_to(if self.cfg.action_mode == ActionMode::Direct {
-                0.0
-            } else {
-                u2_0
-            });
+        self.u2.reset_to(u2_0);
         self.noise = stream(seed, STREAM_NOISE);
         self.noise_dist = (s.depth_noise_std_m > 0.0).then_some(NormalSpec {
             std: s.depth_noise_std_m,
@@ -549,7 +545,9 @@ impl GliderEnv {
         self.n += 1;
         let term = self.check_envelope();
         if term == Some(Termination::NonFiniteState) {
+            // keep the last finite state, and the clock that goes with it
             self.state = prev;
+            self.n -= 1;
         }
         if let Some(acc) = self.metrics.as_mut() {
             if let Some(cur) = acc.current.as_mut() {
@@ -580,9 +578,9 @@ impl GliderEnv {
             return Some(Termination::NonFiniteState);
         }
         let s = &self.world.scenario;
-        let zdot = vertical_speed(y);
+        // |u|, |w| and |ż| are all bounded by the speed √(u² + w²): one check, no trigonometry
         let vmax = s.max_speed_m_s;
-        if y[U].abs() > vmax || y[W].abs() > vmax || zdot.abs() > vmax {
+        if y[U] * y[U] + y[W] * y[W] > vmax * vmax {
             return Some(Termination::SpeedEnvelope);
         }
         if y[THETA].abs() >= FRAC_PI_2 {

@@ -152,8 +152,8 @@ pub struct Scenario {
     pub depth_noise_std_m: f64,
     /// Terminate beyond this depth, m.
     pub max_depth_m: f64,
-    /// Terminate when |u|, |w| or |ż| exceeds this, m/s (eq. 5's validity envelope; a glider's
-    /// speeds are below 1 m/s).
+    /// Terminate when the speed √(u² + w²) — which bounds |u|, |w| and |ż| — exceeds this,
+    /// m/s (eq. 5's validity envelope; a glider's speeds are below 1 m/s).
     pub max_speed_m_s: f64,
 }
 

@@ -535,13 +535,26 @@ impl GliderEnv {
         let dm = self.u2.update(u2_cmd);
         let prev = self.state;
         let scenario = &self.world.scenario;
-        let f = Glider {
-            params: &self.world.params,
-            u1: self.u1.value,
-            u2: self.u2.value,
-            disturbance: |t: f64| scenario.disturbance_at(t),
-        };
-        rk4_step(&f, t, &mut self.state, dt);
+        let (params, u1, u2) = (&self.world.params, self.u1.value, self.u2.value);
+        // Most substeps see no burst: integrate those with d ≡ 0 (same values, no burst scan
+        // at each of RK4's four stages).
+        if scenario.disturbance_active_in(t, t + dt) {
+            let f = Glider {
+                params,
+                u1,
+                u2,
+                disturbance: |t: f64| scenario.disturbance_at(t),
+            };
+            rk4_step(&f, t, &mut self.state, dt);
+        } else {
+            let f = Glider {
+                params,
+                u1,
+                u2,
+                disturbance: |_t: f64| 0.0,
+            };
+            rk4_step(&f, t, &mut self.state, dt);
+        }
         self.n += 1;
         let term = self.check_envelope();
         if term == Some(Termination::NonFiniteState) {

@@ -559,6 +559,15 @@ impl Scenario {
         out
     }
 
+    /// Whether any burst overlaps [t0, t1].
+    #[inline(always)]
+    pub fn disturbance_active_in(&self, t0: f64, t1: f64) -> bool {
+        self.disturbance
+            .bursts
+            .iter()
+            .any(|b| t1 >= b.onset_s && t0 <= b.onset_s + b.duration_s)
+    }
+
     /// d(t) of all bursts.
     #[inline(always)]
     pub fn disturbance_at(&self, t: f64) -> f64 {

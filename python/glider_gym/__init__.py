@@ -29,6 +29,7 @@ def register_envs() -> None:
         gym.register(
             id=ENV_ID,
             entry_point="glider_gym.envs:GliderDepthEnv",
+            vector_entry_point="glider_gym.vector:GliderVectorEnv",
             max_episode_steps=DEFAULT_MAX_EPISODE_STEPS,
         )
 

@@ -30,12 +30,13 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Action Space
 
-    `action_mode="buoyancy"` (default): `Box(-1, 1, (1,), float64)`, scaled linearly onto the
+    `action_mode="buoyancy"` (default): `Box(-1, 1, (1,), float32)`, scaled linearly onto the
     scenario's U1 limits; a pitch autopilot (PID with trim feed-forward) drives U2 to the
-    scenario's pitch reference. `action_mode="direct"`: `Box(-1, 1, (2,), float64)` scaled
+    scenario's pitch reference. `action_mode="direct"`: `Box(-1, 1, (2,), float32)` scaled
     onto [U1, U2] limits, no autopilot. Finite actions outside the box are clipped to it, as
     Pendulum does; non-finite actions or actions of the wrong shape raise `ValueError` and
-    leave the environment untouched. The action is held over `control_dt` (zero-order hold).
+    leave the environment untouched. Actions of any float dtype are read as float64 (the reference
+    policies pass float64). The action is held over `control_dt` (zero-order hold).
 
     ## Observation Space
 
@@ -166,7 +167,7 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     def _setup_spaces(self) -> None:
         core = self._core
         self.observation_space = spaces.Box(core.obs_low, core.obs_high, dtype=np.float64)
-        self.action_space = spaces.Box(-1.0, 1.0, (core.action_dim,), dtype=np.float64)
+        self.action_space = spaces.Box(-1.0, 1.0, (core.action_dim,), dtype=np.float32)
         self.max_steps: int = core.max_episode_steps
         self.obs_names: list[str] = list(core.obs_names)
         config = json.loads(core.config_json())

@@ -2,6 +2,7 @@
 //! reset/step depth-tracking environment around it. Pure Rust; the Python binding lives in
 //! `crates/glider-py`.
 
+pub mod batch;
 pub mod config;
 pub mod dynamics;
 pub mod env;
@@ -11,6 +12,7 @@ pub mod params;
 pub mod rollout;
 pub mod scenario;
 
+pub use batch::GliderBatch;
 pub use config::{ActionMode, AutopilotConfig, EnvConfig, Feedforward, RewardConfig};
 pub use dynamics::{rk4_step, Dynamics, Glider, State};
 pub use env::{GliderEnv, StepInfo, StepOutcome, Termination, World};

@@ -2,6 +2,7 @@
 //! `glider-controllers`; this crate converts types and errors, nothing else.
 
 mod policy;
+mod vector;
 
 use glider_env::dynamics::STATE_NAMES;
 use glider_env::env::OBS_NAMES;
@@ -32,6 +33,12 @@ pub(crate) fn action_values(action: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
             return Ok(s.to_vec());
         }
     }
+    // float32: the action space's dtype, what SB3 and `action_space.sample()` pass
+    if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f32>>() {
+        if let Ok(s) = a.as_slice() {
+            return Ok(s.iter().map(|&x| f64::from(x)).collect());
+        }
+    }
     let np = action.py().import("numpy")?;
     let arr = np.call_method1("asarray", (action, "float64"))?;
     let ndim: usize = arr.getattr("ndim")?.extract()?;
@@ -56,21 +63,31 @@ pub(crate) fn info_dict<'py>(
     env: &GliderEnv,
     outcome: Option<&StepOutcome>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    use pyo3::intern;
     let i = env.info();
     let d = PyDict::new(py);
-    d.set_item("t", i.t)?;
+    d.set_item(intern!(py, "t"), i.t)?;
     let s = PyDict::new(py);
-    for (k, name) in STATE_NAMES.iter().enumerate() {
-        s.set_item(*name, i.state[k])?;
+    let names = [
+        intern!(py, "x"),
+        intern!(py, "z"),
+        intern!(py, "theta"),
+        intern!(py, "q"),
+        intern!(py, "u"),
+        intern!(py, "w"),
+    ];
+    debug_assert_eq!(names.len(), STATE_NAMES.len());
+    for (k, name) in names.iter().enumerate() {
+        s.set_item(name, i.state[k])?;
     }
-    d.set_item("state", s)?;
-    d.set_item("u1", i.u1)?;
-    d.set_item("u2", i.u2)?;
-    d.set_item("disturbance", i.disturbance)?;
-    d.set_item("target_depth", i.target_depth)?;
-    d.set_item("pitch_reference", i.pitch_reference)?;
+    d.set_item(intern!(py, "state"), s)?;
+    d.set_item(intern!(py, "u1"), i.u1)?;
+    d.set_item(intern!(py, "u2"), i.u2)?;
+    d.set_item(intern!(py, "disturbance"), i.disturbance)?;
+    d.set_item(intern!(py, "target_depth"), i.target_depth)?;
+    d.set_item(intern!(py, "pitch_reference"), i.pitch_reference)?;
     if let Some(t) = outcome.and_then(|o| o.termination) {
-        d.set_item("termination", t.as_str())?;
+        d.set_item(intern!(py, "termination"), t.as_str())?;
     }
     Ok(d)
 }
@@ -159,6 +176,18 @@ impl GliderCore {
         let l = self.env.config().scenario.u2_limits_m;
         (l[0], l[1])
     }
+    /// Switch per-substep control metrics on or off (from the next reset).
+    fn set_metrics(&mut self, on: bool) {
+        self.env.set_metrics(on);
+    }
+    /// The control metrics of the current or last episode as JSON, or None if not enabled.
+    fn episode_metrics_json(&self) -> PyResult<Option<String>> {
+        self.env
+            .episode_metrics()
+            .map(|m| serde_json::to_string(&m))
+            .transpose()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
     /// The full effective configuration, as JSON.
     fn config_json(&self) -> PyResult<String> {
         serde_json::to_string(self.env.config()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
@@ -227,27 +256,30 @@ fn bench_native(
     let v = parse_json("options", options_json)?;
     let mut env = GliderEnv::from_json(&v).map_err(to_py_err)?;
     let a = vec![action; env.action_dim()];
-    Ok(py.allow_threads(move || {
+    env.check_action(&a).map_err(to_py_err)?;
+    py.allow_threads(move || {
         let mut seed = seed;
         env.reset(seed);
         let start = std::time::Instant::now();
         let mut substeps = 0u64;
         for _ in 0..steps {
             let before = env.time();
-            let o = env.step(&a).expect("valid action");
+            let o = env.step(&a)?;
             substeps += ((env.time() - before) / env.config().physics_dt).round() as u64;
             if o.terminated || o.truncated {
                 seed += 1;
                 env.reset(seed);
             }
         }
-        (start.elapsed().as_secs_f64(), substeps)
-    }))
+        Ok((start.elapsed().as_secs_f64(), substeps))
+    })
+    .map_err(to_py_err)
 }
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<GliderCore>()?;
+    m.add_class::<vector::GliderBatchCore>()?;
     m.add_function(wrap_pyfunction!(metadata, m)?)?;
     m.add_function(wrap_pyfunction!(scenario_json, m)?)?;
     m.add_function(wrap_pyfunction!(params_json, m)?)?;

@@ -32,12 +32,12 @@ pub struct Glider<'a, D: Fn(f64) -> f64> {
     pub disturbance: D,
 }
 
-impl<D: Fn(f64) -> f64> Dynamics for Glider<'_, D> {
+impl<D: Fn(f64) -> f64> Glider<'_, D> {
+    /// Eq. (5) at (t, y) given sin θ and cos θ.
     #[inline(always)]
-    fn rhs(&self, t: f64, y: &State, dy: &mut State) {
+    fn rhs_sc(&self, t: f64, y: &State, s: f64, c: f64, dy: &mut State) {
         let p = self.params;
-        let (theta, q, u, w) = (y[THETA], y[Q], y[U], y[W]);
-        let (s, c) = theta.sin_cos();
+        let (q, u, w) = (y[Q], y[U], y[W]);
         // eq. (5): m_b = U1 + d(t), r_p1 = U2
         let m_b = self.u1 + (self.disturbance)(t);
         let r_p1 = self.u2;
@@ -54,6 +54,50 @@ impl<D: Fn(f64) -> f64> Dynamics for Glider<'_, D> {
             / p.i_f2;
         dy[U] = (-p.k_d0 * uu + p.k_l0 * uw - m_b * p.g * s) / p.m_f1;
         dy[W] = (-p.k_l0 * uu - (p.k_l + p.k_d0) * uw + m_b * p.g * c) / p.m_f3;
+    }
+
+    /// One RK4 step of eq. (5), the same arithmetic as [`rk4_step`] except that the stages'
+    /// sin/cos of θ + δ come from θ's by the addition formulas with Taylor series of sin δ and
+    /// cos δ when |δ| ≤ 1e-3 (truncation below 1e-22, i.e. at rounding level): one sin_cos per
+    /// step instead of four. Larger δ falls back to sin_cos.
+    #[inline(always)]
+    pub fn rk4_step(&self, t: f64, y: &mut State, h: f64) {
+        let theta = y[THETA];
+        let (s0, c0) = theta.sin_cos();
+        let sc = |th: f64| -> (f64, f64) {
+            let d = th - theta;
+            if d.abs() <= 1e-3 {
+                let d2 = d * d;
+                let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+                let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+                (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+            } else {
+                th.sin_cos()
+            }
+        };
+        let mut k1 = State::zeros();
+        let mut k2 = State::zeros();
+        let mut k3 = State::zeros();
+        let mut k4 = State::zeros();
+        self.rhs_sc(t, y, s0, c0, &mut k1);
+        let y2 = *y + k1 * (0.5 * h);
+        let (s, c) = sc(y2[THETA]);
+        self.rhs_sc(t + 0.5 * h, &y2, s, c, &mut k2);
+        let y3 = *y + k2 * (0.5 * h);
+        let (s, c) = sc(y3[THETA]);
+        self.rhs_sc(t + 0.5 * h, &y3, s, c, &mut k3);
+        let y4 = *y + k3 * h;
+        let (s, c) = sc(y4[THETA]);
+        self.rhs_sc(t + h, &y4, s, c, &mut k4);
+        *y += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0);
+    }
+}
+
+impl<D: Fn(f64) -> f64> Dynamics for Glider<'_, D> {
+    #[inline(always)]
+    fn rhs(&self, t: f64, y: &State, dy: &mut State) {
+        let (s, c) = y[THETA].sin_cos();
+        self.rhs_sc(t, y, s, c, dy);
     }
 }
 
@@ -172,6 +216,28 @@ mod tests {
             }
             assert!((t - expected).abs() < 0.05, "t = {t}, expected {expected}");
         }
+    }
+
+    /// The one-sin_cos RK4 of `Glider` agrees with the generic RK4 to rounding level.
+    #[test]
+    fn fast_trig_rk4_matches_generic() {
+        let p = GliderParams::literal();
+        let f = glide(&p, 0.5, 0.02);
+        let mut a = State::from_column_slice(&[0.0, 0.0, -0.3, 0.05, 0.2, 0.01]);
+        let mut b = a;
+        let mut t = 0.0;
+        for _ in 0..100_000 {
+            rk4_step(&f, t, &mut a, 0.01);
+            f.rk4_step(t, &mut b, 0.01);
+            t += 0.01;
+        }
+        assert!((a - b).amax() < 1e-9, "{}", (a - b).amax());
+        // a fast rotation (|δ| > 1e-3) takes the sin_cos path and is identical
+        let mut a = State::from_column_slice(&[0.0, 0.0, -0.3, 2.0, 0.2, 0.01]);
+        let mut b = a;
+        rk4_step(&f, 0.0, &mut a, 0.01);
+        f.rk4_step(0.0, &mut b, 0.01);
+        assert!((a - b).amax() < 1e-15);
     }
 
     /// RK4 is fourth order: halving h divides the error by about 16.

@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::FRAC_PI_2;
 
 use crate::config::{ActionMode, EnvConfig, Feedforward};
-use crate::dynamics::{glide_trim_u2, rk4_step, steady_glide, Glider, State, Q, THETA, U, W, Z};
+use crate::dynamics::{glide_trim_u2, steady_glide, Glider, State, Q, THETA, U, W, Z};
 use crate::error::{GliderError, Result};
 use crate::metrics::{EpisodeAcc, EpisodeMetrics, SegmentAcc};
 use crate::params::GliderParams;
@@ -545,7 +545,7 @@ impl GliderEnv {
                 u2,
                 disturbance: |t: f64| scenario.disturbance_at(t),
             };
-            rk4_step(&f, t, &mut self.state, dt);
+            f.rk4_step(t, &mut self.state, dt);
         } else {
             let f = Glider {
                 params,
@@ -553,7 +553,7 @@ impl GliderEnv {
                 u2,
                 disturbance: |_t: f64| 0.0,
             };
-            rk4_step(&f, t, &mut self.state, dt);
+            f.rk4_step(t, &mut self.state, dt);
         }
         self.n += 1;
         let term = self.check_envelope();

@@ -101,7 +101,7 @@ def test_reproduce_command_writes_figures_and_json(tmp_path):
 def test_demo_command(capsys):
     from glider_gym.cli import main
 
-    assert main([]) == 0
+    assert main(["demo"]) == 0
     assert "max overshoot" in capsys.readouterr().out
 
 

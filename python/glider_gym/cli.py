@@ -1,11 +1,21 @@
-"""The `glider-gym` command."""
+"""The `glider-gym` command: `leaderboard` (the default), `evaluate`, `verify`, `train`,
+`export`, `demo`, `reproduce`."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import os
 import sys
 import time
 from typing import Sequence
+
+_ENTRY_HELP = (
+    "an entry: pid, ladrc, fladrc; a shipped baseline by name (glider_gym/models/NAME.json); "
+    "an exported policy file path.json; a stable-baselines3 model [algo:]path.zip (needs "
+    "torch); or a Python callable module:function mapping a (N, obs_dim) float64 batch of "
+    "observations to (N, act_dim) actions"
+)
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -35,13 +45,152 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _set_workers(args: argparse.Namespace) -> None:
+    if args.workers is not None:
+        if args.workers < 1:
+            raise ValueError(f"--workers must be >= 1, got {args.workers}")
+        # Read by rayon when the native rollouts first start their thread pool.
+        os.environ.setdefault("RAYON_NUM_THREADS", str(args.workers))
+
+
+def _leaderboard(args: argparse.Namespace) -> int:
+    from glider_gym import leaderboard as lb
+
+    _set_workers(args)
+    start = time.perf_counter()
+    board = lb.run_leaderboard(
+        args.suite, args.entry or None, args.out, backend=args.backend, address=args.address,
+        workers=args.workers, progress=not args.no_progress, plots=not args.no_plots,
+    )
+    s = board["suite"]
+    print(f"glider-gym leaderboard: suite {s['name']} (suite_id {s['suite_id'][:12]}…, "
+          f"glider-gym {s['version']})\n")
+    print(lb.ranking_table(board))
+    print(f"\n{lb.SCORE_DEFINITION}")
+    print(f"\nwrote {args.out}/leaderboard.md, .json, .csv, episodes/ and "
+          f"{len(board.get('plots', []))} plots in {time.perf_counter() - start:.1f} s")
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    from glider_gym import leaderboard as lb
+
+    _set_workers(args)
+    board = lb.evaluate_entry(
+        args.entry, args.suite, args.track or None, backend=args.backend, address=args.address,
+        workers=args.workers, progress=not args.no_progress,
+    )
+    if args.json:
+        print(json.dumps(board, indent=2))
+        return 0
+    print(lb.markdown(board))
+    return 0
+
+
+def _verify(args: argparse.Namespace) -> int:
+    from glider_gym import leaderboard as lb
+
+    rep = lb.verify(args.results, sample=args.sample, all_episodes=args.all, seed=args.seed,
+                    progress=not args.no_progress)
+    if rep.ok:
+        print(f"verified {args.results}: {rep.checked_records} records match their "
+              f"fingerprints, {rep.rerun} re-run episodes reproduce bit for bit, "
+              "leaderboard.json matches the records")
+        return 0
+    print(f"verification FAILED for {args.results} ({len(rep.problems)} problem(s)):",
+          file=sys.stderr)
+    for p in rep.problems:
+        print(f"  - {p}", file=sys.stderr)
+    return 1
+
+
+def _common_run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--suite", default="standard-v0",
+                   help="a shipped suite by name or a path to a suite .json (default: standard-v0)")
+    p.add_argument("--backend", default="local", choices=["local", "ray"],
+                   help="local: this machine (reference policies in parallel in Rust, Python "
+                   "entries in this process); ray: every chunk of seeds is a Ray task "
+                   "(pip install 'glider-gym[ray]'); results are bit-identical")
+    p.add_argument("--address", default=None,
+                   help="Ray cluster address (ray backend; default: start a local instance)")
+    p.add_argument("--workers", type=int, default=None,
+                   help="local: threads of the native rollouts (RAYON_NUM_THREADS; default: all "
+                   "cores) and, if >= 2, processes for the chunks of Python entries (default: "
+                   "they run in this process); ray without --address: CPUs of the local Ray "
+                   "instance")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="glider-gym",
-        description="Underwater-glider depth control benchmark (Wang et al. 2021, eq. 5).",
+        description="Underwater-glider depth control benchmark (Wang et al. 2021, eq. 5). "
+        "Without a subcommand, runs `glider-gym leaderboard` with the default suite and entries.",
     )
     sub = p.add_subparsers(dest="command")
-    d = sub.add_parser("demo", help="run one episode of paper-case2 and print a summary (default)")
+
+    lbp = sub.add_parser(
+        "leaderboard",
+        help="evaluate entries on a benchmark suite and write the leaderboard (default)",
+        description="Runs every entry on every track of the suite (the same worlds for every "
+        "entry: the same scenario and seeds), prints the ranking and writes leaderboard.md, "
+        "leaderboard.json, leaderboard.csv, per-episode records (episodes/, episodes.csv) and "
+        "PNG plots into --out. Every metric is a mean with a Student-t 95 %% interval over seeds "
+        "and a ratio to FLADRC's. Score (lower is better, FLADRC = 1.00): the geometric mean over "
+        "tracks of the mean penalised IAE relative to FLADRC's (a terminated episode is charged "
+        "the rest of its mission as if the glider had never dived). Finished (entry, track) "
+        "results are kept when interrupted and skipped by the next run into the same --out; a directory holding "
+        "another suite's results is refused. Check a published directory with `glider-gym "
+        "verify DIR`.",
+    )
+    lbp.add_argument("--entry", action="append", metavar="ENTRY",
+                     help=f"repeatable; {_ENTRY_HELP}. Default: pid, ladrc, fladrc and every "
+                     "shipped baseline. FLADRC is always included (the yardstick)")
+    lbp.add_argument("--out", default="leaderboard",
+                     help="results directory (default: ./leaderboard); re-running resumes")
+    lbp.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    _common_run_args(lbp)
+    lbp.set_defaults(func=_leaderboard)
+
+    ev = sub.add_parser(
+        "evaluate",
+        help="evaluate one entry (beside FLADRC) and print a report; writes nothing",
+        description="Runs ENTRY and FLADRC on the suite's tracks (all, or those given with "
+        "--track) and prints the per-track metrics, failure rates, ratios to FLADRC and the "
+        "score over the chosen tracks. Writes no files (use `glider-gym leaderboard --entry` for "
+        "a result to publish).",
+    )
+    ev.add_argument("entry", metavar="ENTRY", help=_ENTRY_HELP)
+    ev.add_argument("--track", action="append", metavar="TRACK",
+                    help="repeatable; a track of the suite (default: all)")
+    ev.add_argument("--json", action="store_true", help="print the full report as JSON")
+    _common_run_args(ev)
+    ev.set_defaults(func=_evaluate)
+
+    ve = sub.add_parser(
+        "verify",
+        help="re-run recorded episodes of a results directory and check they reproduce",
+        description="Checks a leaderboard results directory: every episode record must match "
+        "its SHA-256 fingerprint, a random sample of episodes (--sample per entry, or --all) is "
+        "re-run and must reproduce bit for bit, and leaderboard.json must be what the records "
+        "give. Exit status 0 if everything checks, 1 otherwise (each problem is listed).",
+    )
+    ve.add_argument("results", metavar="RESULTS_DIR", help="a directory written by `leaderboard`")
+    ve.add_argument("--sample", type=int, default=5, help="episodes re-run per entry (default 5)")
+    ve.add_argument("--all", action="store_true", help="re-run every episode")
+    ve.add_argument("--seed", type=int, default=0, help="seed of the random sample (default 0)")
+    ve.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ve.set_defaults(func=_verify)
+
+    # `train` and `export` live with their code (glider_gym.train, glider_gym.export); both
+    # import torch only when they run.
+    from glider_gym import export, train
+
+    train.add_parser(sub)
+    export.add_parser(sub)
+
+    d = sub.add_parser("demo", help="run one episode of paper-case2 and print a summary",
+                       description="Runs one paper-case2 episode with a reference policy.")
     d.add_argument("--policy", default="fladrc", choices=["pid", "ladrc", "fladrc"])
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(func=_demo)
@@ -61,14 +210,23 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    # No subcommand (only leaderboard options, or nothing): the leaderboard is the main job.
+    if not argv or (argv[0].startswith("-") and argv[0] not in ("-h", "--help")):
+        argv = ["leaderboard", *argv]
     args = parser.parse_args(argv)
-    if args.command is None:
-        args = parser.parse_args(["demo", *(argv or [])])
+    # `module:function` entries import from the working directory, as `python -m` would.
+    if os.getcwd() not in sys.path and "" not in sys.path:
+        sys.path.insert(0, os.getcwd())
     try:
         return int(args.func(args))
     except ValueError as e:
         print(f"glider-gym: error: {e}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("\nglider-gym: interrupted; every finished (entry, track) result is kept, and the "
+              "same command resumes from them", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -1,0 +1,60 @@
+#!/usr/bin/env python
+"""Evaluate, export and ship the trained baselines: `python baselines/publish.py ppo sac td3`.
+
+For each ALGO with a trained `baselines/models/ALGO.zip` (and its `ALGO.record.json`, written
+by baselines/train.py):
+
+1. evaluates its deterministic policy and FLADRC on the same worlds (`random`, seeds
+   2_000_000..2_000_019: never used in training, which stays below 1_000_000) and stores the
+   IAE comparison in the record under "evaluation";
+2. exports the policy to `baselines/models/ALGO.json` (glider_gym.export.export_model);
+3. copies the export and the record into the package (`python/glider_gym/models/`), where
+   `glider_gym.export.baseline_models()` and the default leaderboard find them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+from glider_gym.export import MODELS_DIR, export_model, load_policy
+from glider_gym.train import ALGOS, EVAL_SEEDS, evaluate_vs_fladrc
+
+HERE = Path(__file__).resolve().parent
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    p.add_argument("algos", nargs="*", default=list(ALGOS), metavar="ALGO")
+    p.add_argument("--models", default=str(HERE / "models"), help="trained models directory")
+    p.add_argument("--package", default=str(MODELS_DIR), help="package data directory")
+    args = p.parse_args(argv)
+    models, package = Path(args.models), Path(args.package)
+    package.mkdir(parents=True, exist_ok=True)
+    for algo in args.algos:
+        if algo not in ALGOS:
+            p.error(f"unknown algorithm {algo!r}; valid: {', '.join(ALGOS)}")
+        zip_path = models / f"{algo}.zip"
+        rec_path = models / f"{algo}.record.json"
+        record = json.loads(rec_path.read_text())
+        policy = load_policy(zip_path, algo)
+        ev = evaluate_vs_fladrc(policy, EVAL_SEEDS, policy.env_kwargs)
+        record["evaluation"] = ev
+        rec_path.write_text(json.dumps(record, indent=2) + "\n")
+        out = export_model(zip_path, models / f"{algo}.json", algo=algo, record=record)
+        exported = load_policy(out)
+        ev2 = evaluate_vs_fladrc(exported, EVAL_SEEDS, exported.env_kwargs)
+        assert ev2["failures"] == ev["failures"], (ev, ev2)
+        shutil.copyfile(out, package / f"{algo}.json")
+        shutil.copyfile(rec_path, package / f"{algo}.record.json")
+        print(f"{algo}: IAE {ev['mean_iae']:.0f} vs FLADRC {ev['fladrc_mean_iae']:.0f} "
+              f"(ratio {ev['ratio_of_means']:.3f}, geomean {ev['geomean_ratio']:.3f}), "
+              f"failures {ev['failures']}/{ev['episodes']}; exported IAE {ev2['mean_iae']:.0f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,56 @@
+"""Summary statistics over seeds: mean with a Student-t 95 % confidence interval."""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+#: Two-sided confidence level of every interval in the leaderboard.
+CONFIDENCE = 0.95
+
+
+def t_quantile(df: int, confidence: float = CONFIDENCE) -> float:
+    """The two-sided Student-t quantile t_{(1+c)/2, df}."""
+    from scipy.stats import t
+
+    return float(t.ppf(0.5 + confidence / 2.0, df))
+
+
+def mean_ci(values: Sequence[float | None], confidence: float = CONFIDENCE) -> dict[str, Any]:
+    """Mean and Student-t interval of the defined (non-None) values.
+
+    Returns `mean`, `ci_low`, `ci_high`, `half_width` (None with fewer than two defined values;
+    0 when they are all equal), `std` (sample, ddof 1), `n` (number of values), `n_defined` and
+    `defined_fraction`. A metric that is undefined for some seeds (a dive that never settles)
+    is summarised over the seeds where it is defined; `defined_fraction` says how many.
+    """
+    n = len(values)
+    xs = [float(v) for v in values if v is not None]
+    k = len(xs)
+    out: dict[str, Any] = {
+        "mean": None,
+        "ci_low": None,
+        "ci_high": None,
+        "half_width": None,
+        "std": None,
+        "n": n,
+        "n_defined": k,
+        "defined_fraction": (k / n) if n else None,
+    }
+    if k == 0:
+        return out
+    mean = math.fsum(xs) / k
+    out["mean"] = mean
+    if k >= 2:
+        var = math.fsum((x - mean) ** 2 for x in xs) / (k - 1)
+        std = math.sqrt(var)
+        half = t_quantile(k - 1, confidence) * std / math.sqrt(k)
+        out.update(std=std, half_width=half, ci_low=mean - half, ci_high=mean + half)
+    return out
+
+
+def geometric_mean(values: Sequence[float]) -> float | None:
+    """exp(mean(log v)); None if any value is not finite and positive."""
+    if not values or any(not (math.isfinite(v) and v > 0) for v in values):
+        return None
+    return math.exp(math.fsum(math.log(v) for v in values) / len(values))

@@ -1,0 +1,212 @@
+"""Benchmark suites: versioned JSON files of tracks (a scenario plus its seeds).
+
+A suite ships as package data, `glider_gym/suites/<name>.json` (`standard-v0` first), or is any
+JSON file given by path. Its format:
+
+```json
+{
+  "name": "standard-v0",
+  "description": "...",
+  "env_id": "GliderDepth-v0",
+  "training_seed_range": {"min": 0, "max": 999999, "note": "..."},
+  "tracks": [
+    {"name": "paper-case2", "description": "...", "scenario": "paper-case2", "seeds": [0]},
+    {"name": "random-dive", "scenario": "random", "seeds": {"start": 1000000, "stop": 1000100}},
+    {"name": "...", "scenario": {"base": "random", "depth_noise_std_m": 0.05}, "seeds": [1, 2],
+     "params": "literal"}
+  ]
+}
+```
+
+`scenario` is anything `GliderDepth-v0` accepts (a name, or a dict with an optional `"base"`);
+`params` (optional) a preset or overrides; `seeds` a list or a `{"start", "stop"}` range (stop
+excluded). `training_seed_range` documents the reset seeds training may use; no evaluation seed
+of a shipped suite lies inside it.
+
+Identity: `content_sha256` is the SHA-256 of the suite's canonical JSON (keys sorted, compact
+separators, UTF-8), and `suite_id` the SHA-256 of that digest, the env id and the package
+version joined by newlines. Every result records `suite_id`, and a results directory holding
+another suite's results is refused, so results of different suites (or of another version of
+the simulator) are never mixed.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.resources
+import json
+import os
+from dataclasses import dataclass, field
+from typing import Any
+
+_TRACK_KEYS = {"name", "description", "scenario", "seeds", "params"}
+_SUITE_KEYS = {"name", "description", "env_id", "training_seed_range", "tracks"}
+
+
+def canonical_json(obj: Any) -> str:
+    """JSON with sorted keys and compact separators (the form suite hashes are taken of)."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+
+
+@dataclass(frozen=True)
+class Track:
+    name: str
+    scenario: str | dict[str, Any]
+    seeds: tuple[int, ...]
+    params: str | dict[str, Any] | None = None
+    description: str = ""
+
+    def env_options(self) -> dict[str, Any]:
+        """The env options the track fixes (entries may add control_dt, action_mode, ...)."""
+        return {"scenario": self.scenario, "params": self.params}
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    tracks: tuple[Track, ...]
+    env_id: str
+    raw: dict[str, Any] = field(repr=False)
+    source: str = ""
+
+    @property
+    def content_sha256(self) -> str:
+        return hashlib.sha256(canonical_json(self.raw).encode("utf-8")).hexdigest()
+
+    @property
+    def suite_id(self) -> str:
+        """SHA-256 of the canonical JSON's digest, the env id and the package version."""
+        from glider_gym import __version__
+
+        text = f"{self.content_sha256}\n{self.env_id}\n{__version__}"
+        return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+    @property
+    def training_seed_range(self) -> dict[str, Any] | None:
+        return self.raw.get("training_seed_range")
+
+    def track(self, name: str) -> Track:
+        for t in self.tracks:
+            if t.name == name:
+                return t
+        raise ValueError(
+            f"unknown track {name!r} in suite {self.name}; valid tracks: "
+            f"{', '.join(t.name for t in self.tracks)}"
+        )
+
+    def select(self, names: list[str] | None) -> list[Track]:
+        if not names:
+            return list(self.tracks)
+        return [self.track(n) for n in names]
+
+    @property
+    def num_episodes(self) -> int:
+        return sum(len(t.seeds) for t in self.tracks)
+
+
+def _suite_dir() -> Any:
+    return importlib.resources.files("glider_gym") / "suites"
+
+
+def available_suites() -> list[str]:
+    """Names of the suites shipped with the package."""
+    return sorted(
+        p.name[: -len(".json")] for p in _suite_dir().iterdir() if p.name.endswith(".json")
+    )
+
+
+def _parse_seeds(seeds: Any, where: str) -> tuple[int, ...]:
+    if isinstance(seeds, dict):
+        if set(seeds) != {"start", "stop"}:
+            raise ValueError(f"{where}: a seed range needs exactly 'start' and 'stop'")
+        start, stop = seeds["start"], seeds["stop"]
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (start, stop)):
+            raise ValueError(f"{where}: 'start' and 'stop' must be integers")
+        out = tuple(range(start, stop))
+    elif isinstance(seeds, list):
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in seeds):
+            raise ValueError(f"{where}: seeds must be integers")
+        out = tuple(seeds)
+    else:
+        raise ValueError(f"{where}: seeds must be a list or {{'start', 'stop'}}")
+    if not out:
+        raise ValueError(f"{where}: no seeds")
+    if any(s < 0 for s in out):
+        raise ValueError(f"{where}: seeds must be non-negative")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{where}: duplicate seeds")
+    return out
+
+
+def parse_suite(raw: dict[str, Any], source: str = "") -> Suite:
+    """Validate a suite dict (every track's scenario and params are checked by the core)."""
+    from glider_gym import ENV_ID, _core
+    from glider_gym._options import options_json
+
+    where = f"suite {source or raw.get('name', '?')}"
+    if not isinstance(raw, dict):
+        raise ValueError(f"{where}: the top level must be an object")
+    unknown = set(raw) - _SUITE_KEYS
+    if unknown:
+        raise ValueError(f"{where}: unknown key(s) {sorted(unknown)}; valid: {sorted(_SUITE_KEYS)}")
+    name = raw.get("name")
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"{where}: 'name' must be a non-empty string")
+    env_id = raw.get("env_id", ENV_ID)
+    if env_id != ENV_ID:
+        raise ValueError(f"{where}: env_id {env_id!r} is not this package's {ENV_ID!r}")
+    tracks_raw = raw.get("tracks")
+    if not isinstance(tracks_raw, list) or not tracks_raw:
+        raise ValueError(f"{where}: 'tracks' must be a non-empty list")
+    tracks = []
+    for i, t in enumerate(tracks_raw):
+        tw = f"{where}: tracks[{i}]"
+        if not isinstance(t, dict):
+            raise ValueError(f"{tw} must be an object")
+        unknown = set(t) - _TRACK_KEYS
+        if unknown:
+            raise ValueError(f"{tw}: unknown key(s) {sorted(unknown)}; valid: {sorted(_TRACK_KEYS)}")
+        tname = t.get("name")
+        if not isinstance(tname, str) or not tname or "/" in tname or tname.startswith("."):
+            raise ValueError(f"{tw}: 'name' must be a non-empty string without '/'")
+        if "scenario" not in t:
+            raise ValueError(f"{tw} ({tname}): missing 'scenario'")
+        track = Track(
+            name=tname,
+            scenario=t["scenario"],
+            seeds=_parse_seeds(t.get("seeds"), f"{tw} ({tname}).seeds"),
+            params=t.get("params"),
+            description=t.get("description", ""),
+        )
+        try:
+            _core.GliderCore(options_json(**track.env_options()))
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"{tw} ({tname}): {e}") from None
+        tracks.append(track)
+    names = [t.name for t in tracks]
+    if len(set(names)) != len(names):
+        raise ValueError(f"{where}: duplicate track names")
+    return Suite(name=name, tracks=tuple(tracks), env_id=env_id, raw=raw, source=source)
+
+
+def load_suite(spec: str | os.PathLike[str] | dict[str, Any] = "standard-v0") -> Suite:
+    """A shipped suite by name (`available_suites()`), a path to a suite JSON, or a dict."""
+    if isinstance(spec, dict):
+        return parse_suite(spec, "dict")
+    text = os.fspath(spec)
+    if text.endswith(".json") or os.sep in text or "/" in text:
+        try:
+            with open(text, encoding="utf-8") as f:
+                raw = json.load(f)
+        except FileNotFoundError:
+            raise ValueError(f"suite file {text} does not exist") from None
+        except json.JSONDecodeError as e:
+            raise ValueError(f"suite file {text} is not valid JSON: {e}") from None
+        return parse_suite(raw, text)
+    names = available_suites()
+    if text not in names:
+        raise ValueError(
+            f"unknown suite {text!r}; valid suites: {', '.join(names)}, or a path to a suite .json"
+        )
+    raw = json.loads((_suite_dir() / f"{text}.json").read_text(encoding="utf-8"))
+    return parse_suite(raw, text)

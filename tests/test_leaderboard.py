@@ -1,0 +1,320 @@
+"""The leaderboard: same worlds, statistics, resume, verify, Ray, bad input, the CLI."""
+
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import lb_policies
+from glider_gym import leaderboard as lb
+from glider_gym.cli import main
+from glider_gym.stats import mean_ci
+from glider_gym.suites import load_suite
+
+TINY = str(Path(__file__).parent / "data" / "tiny_suite.json")
+
+
+def test_mean_ci_matches_a_hand_computed_t_interval():
+    s = mean_ci([1.0, 2.0, 3.0, 4.0, 5.0])
+    # mean 3, sample std sqrt(2.5), t_{0.975, 4} = 2.776445 (tables): 2.776445·√2.5/√5
+    half = 2.776445105 * math.sqrt(2.5) / math.sqrt(5)
+    assert s["mean"] == 3.0
+    assert s["std"] == pytest.approx(math.sqrt(2.5), rel=1e-12)
+    assert s["half_width"] == pytest.approx(half, rel=1e-8)
+    assert s["ci_low"] == pytest.approx(3.0 - half) and s["ci_high"] == pytest.approx(3.0 + half)
+    assert (s["n"], s["n_defined"], s["defined_fraction"]) == (5, 5, 1.0)
+
+
+def test_mean_ci_with_undefined_values():
+    s = mean_ci([1.0, None, 3.0, None])
+    assert (s["mean"], s["n"], s["n_defined"], s["defined_fraction"]) == (2.0, 4, 2, 0.5)
+    half = 12.706204736 * math.sqrt(2.0) / math.sqrt(2)  # t_{0.975, 1} = 12.7062
+    assert s["half_width"] == pytest.approx(half, rel=1e-8)
+    one = mean_ci([7.0])
+    assert one["mean"] == 7.0 and one["half_width"] is None
+    none = mean_ci([None, None])
+    assert none["mean"] is None and none["defined_fraction"] == 0.0
+
+
+def test_lost_mission_penalty_follows_the_schedule():
+    import glider_gym._core as core
+    from glider_gym._options import options_json
+
+    c = core.GliderCore(options_json(scenario="sawtooth"))
+    c.reset(0)
+    scenario = json.loads(c.world_json())["scenario"]
+    # lost at t = 1000 s: 20 m until 1200 s, 100 m until 1800 s, 20 m until 2400 s
+    assert lb.lost_mission_iae(scenario, 1000.0, 2400.0) == pytest.approx(
+        20 * 200 + 100 * 600 + 20 * 600
+    )
+    assert lb.lost_mission_iae(scenario, 2400.0, 2400.0) == 0.0
+
+
+def _records(out, entry, track):
+    path = Path(out) / "episodes" / entry / f"{track}.jsonl"
+    return [json.loads(line) for line in path.read_text().splitlines()]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("board")
+    rc = main(["leaderboard", "--suite", TINY, "--entry", "pid", "--entry", "lb_policies:hold",
+               "--entry", "lb_policies:hold_fast", "--out", str(out), "--no-progress"])
+    assert rc == 0
+    return out
+
+
+def test_cli_leaderboard_end_to_end(tiny_run, capsys):
+    out = tiny_run
+    for f in ["leaderboard.md", "leaderboard.json", "leaderboard.csv", "episodes.csv",
+              "suite.json", "score.png", "iae_short-dive.png", "iae_short-random.png",
+              "depth_traces.png"]:
+        assert (out / f).stat().st_size > 100, f
+    board = json.loads((out / "leaderboard.json").read_text())
+    suite = load_suite(TINY)
+    assert board["suite"]["suite_id"] == suite.suite_id
+    assert board["entries"]["fladrc"]["score"] == 1.0  # FLADRC is always in, scoring 1.00
+    assert set(board["entries"]) == {"fladrc", "pid", "lb_policies.hold", "lb_policies.hold_fast"}
+    scores = [r["score"] for r in board["ranking"]]
+    assert scores == sorted(scores)
+    tr = board["entries"]["pid"]["tracks"]["short-random"]
+    assert set(tr["metrics"]) == set(lb.METRICS)
+    assert tr["episodes"] == 3
+    fl = board["entries"]["fladrc"]["tracks"]["short-random"]
+    assert fl["metrics"]["iae"]["ratio_to_fladrc"] == 1.0
+    pid_iae = [r["metrics"]["total"]["iae"] for r in _records(out, "pid", "short-random")]
+    fl_iae = [r["metrics"]["total"]["iae"] for r in _records(out, "fladrc", "short-random")]
+    assert tr["metrics"]["iae"]["ratio_to_fladrc"] == pytest.approx(np.mean(pid_iae) / np.mean(fl_iae))
+    # the callable acted at its own control_dt
+    fast = _records(out, "lb_policies.hold_fast", "short-dive")[0]
+    slow = _records(out, "lb_policies.hold", "short-dive")[0]
+    assert fast["steps"] > slow["steps"] or fast["terminated"] != slow["terminated"]
+    md = (out / "leaderboard.md").read_text()
+    assert "| rank | entry | score |" in md and "short-random" in md
+    csv_rows = (out / "leaderboard.csv").read_text().splitlines()
+    assert csv_rows[0].startswith("entry,rank,score,track,metric,mean,ci_low,ci_high")
+    assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 4 * 4
+
+
+def test_same_worlds_for_every_entry(tiny_run):
+    out = tiny_run
+    for track in ("short-dive", "short-random"):
+        ref = {r["seed"]: r["world_sha256"] for r in _records(out, "fladrc", track)}
+        for entry in ("pid", "lb_policies.hold", "lb_policies.hold_fast"):
+            got = {r["seed"]: r["world_sha256"] for r in _records(out, entry, track)}
+            assert got == ref, (entry, track)
+    # and the realised world JSON itself does not depend on the control rate
+    track = load_suite(TINY).track("short-random")
+    assert lb._world_json(track, 6, {"control_dt": 0.01}) == lb._world_json(
+        track, 6, {"control_dt": 1.0, "action_mode": "direct"}
+    )
+    assert lb._world_json(track, 6, {}) != lb._world_json(track, 7, {})
+
+
+def test_verify_passes_then_detects_tampering(tiny_run, tmp_path, capsys):
+    import shutil
+
+    out = tmp_path / "copy"
+    shutil.copytree(tiny_run, out)
+    assert main(["verify", str(out), "--all", "--no-progress"]) == 0
+    assert "reproduce bit for bit" in capsys.readouterr().out
+
+    # 1) an edited record (fingerprint left alone)
+    path = out / "episodes" / "pid" / "short-random.jsonl"
+    original = path.read_text()
+    recs = [json.loads(line) for line in original.splitlines()]
+    recs[1]["metrics"]["total"]["iae"] *= 0.5
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    assert main(["verify", str(out), "--sample", "1", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "pid/short-random seed 6" in err and "fingerprint" in err
+
+    # 2) a forged record with a recomputed fingerprint: only the re-run can catch it
+    recs[1]["fingerprint"] = lb.fingerprint(recs[1])
+    path.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    assert main(["verify", str(out), "--all", "--no-progress"]) == 1
+    err = capsys.readouterr().err
+    assert "seed 6: the re-run differs" in err and "metrics" in err
+    path.write_text(original)
+
+    # 3) an edited table
+    board_path = out / "leaderboard.json"
+    board = json.loads(board_path.read_text())
+    board["entries"]["lb_policies.hold"]["score"] = 0.5
+    board_path.write_text(json.dumps(board))
+    assert main(["verify", str(out), "--sample", "1", "--no-progress"]) == 1
+    assert "leaderboard.json" in capsys.readouterr().err
+
+
+def test_resume_after_an_interrupted_run(tmp_path, monkeypatch):
+    out = tmp_path / "run"
+    entries = ["lb_policies:hold", "lb_policies:flaky"]
+    # Ctrl-C while the flaky entry runs its second track (3 seeds: the first batch of size 3)
+    monkeypatch.setitem(lb_policies.FLAKY, "raise_on_batch", 3)
+    assert main(["leaderboard", "--suite", TINY, *sum((["--entry", e] for e in entries), []),
+                 "--out", str(out), "--no-progress", "--no-plots"]) == 130
+    ep = out / "episodes"
+    finished = {p.relative_to(ep).as_posix() for p in ep.glob("*/*.jsonl")}
+    assert finished == {"fladrc/short-dive.jsonl", "fladrc/short-random.jsonl",
+                        "lb_policies.hold/short-dive.jsonl", "lb_policies.hold/short-random.jsonl",
+                        "lb_policies.flaky/short-dive.jsonl"}
+    assert not list(out.rglob("*.tmp*"))  # no half-written file
+    assert not (out / "leaderboard.json").exists()
+    stamps = {f: (ep / f).stat().st_mtime_ns for f in finished}
+    contents = {f: (ep / f).read_text() for f in finished}
+
+    monkeypatch.setitem(lb_policies.FLAKY, "raise_on_batch", None)
+    monkeypatch.setitem(lb_policies.FLAKY, "calls", 0)
+    assert main(["leaderboard", "--suite", TINY, *sum((["--entry", e] for e in entries), []),
+                 "--out", str(out), "--no-progress", "--no-plots"]) == 0
+    for f in finished:  # finished results were skipped, not recomputed
+        assert (ep / f).stat().st_mtime_ns == stamps[f] and (ep / f).read_text() == contents[f]
+    assert (ep / "lb_policies.flaky" / "short-random.jsonl").exists()
+    # only short-random ran: one policy call per control step of its longest episode
+    rerun = _records(out, "lb_policies.flaky", "short-random")
+    assert lb_policies.FLAKY["calls"] == max(r["steps"] for r in rerun)
+    board = json.loads((out / "leaderboard.json").read_text())
+    # the resumed flaky entry equals hold, which it wraps
+    assert board["entries"]["lb_policies.flaky"]["tracks"] == board["entries"]["lb_policies.hold"]["tracks"]
+
+
+def test_results_of_another_suite_are_refused(tiny_run, capsys):
+    suite = load_suite(TINY)
+    raw = json.loads(json.dumps(suite.raw))
+    raw["tracks"][1]["seeds"] = [5, 6]
+    other = Path(tiny_run).parent / "other_suite.json"
+    other.write_text(json.dumps(raw))
+    before = sorted(p.name for p in Path(tiny_run).rglob("*"))
+    assert main(["leaderboard", "--suite", str(other), "--entry", "pid", "--out", str(tiny_run),
+                 "--no-progress"]) == 2
+    assert "another suite" in capsys.readouterr().err
+    assert sorted(p.name for p in Path(tiny_run).rglob("*")) == before
+    with pytest.raises(ValueError, match="another suite"):
+        lb.ResultsDir(tiny_run, load_suite(other))
+
+
+def test_another_version_of_an_entry_is_refused(tmp_path):
+    out = tmp_path / "r"
+    store = lb.ResultsDir(out, load_suite(TINY))
+    e = lb.resolve_entry("lb_policies:hold")
+    store.claim(e)
+    e.identity = "callable:lb_policies:hold:edited"
+    with pytest.raises(ValueError, match="another entry named"):
+        store.claim(e)
+
+
+@pytest.mark.parametrize(
+    "argv, words",
+    [
+        (["evaluate", "nosuch"], ["unknown entry 'nosuch'", "pid, ladrc, fladrc", "module:function"]),
+        (["evaluate", "fladrc", "--track", "nope"], ["unknown track 'nope'", "paper-case2"]),
+        (["leaderboard", "--suite", "nope"], ["unknown suite 'nope'", "standard-v0"]),
+        (["evaluate", "no_such_module:fn"], ["cannot import module"]),
+        (["evaluate", "lb_policies:nothing"], ["has no 'nothing'"]),
+        (["evaluate", "/no/such/model.json"], ["/no/such/model.json"]),
+        (["evaluate", "lb_policies:wrong_shape", "--suite", TINY],
+         ["shape (1, 3)", "expected (1, 1)"]),
+    ],
+)
+def test_bad_input_is_an_error_listing_the_valid_choices(argv, words, capsys, tmp_path):
+    assert main([*argv, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    for w in words:
+        assert w in err, (w, err)
+
+
+def test_evaluate_prints_a_report_and_writes_nothing(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["evaluate", "ladrc", "--suite", TINY, "--track", "short-dive",
+                 "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert "ladrc" in out and "short-dive" in out and "short-random" not in out
+    assert list(tmp_path.iterdir()) == []
+
+
+def _exported_policy(path, obs_dim=8, gain=0.05):
+    from glider_gym import export
+
+    w = np.zeros((1, obs_dim))
+    w[0, 2] = gain
+    network = {"obs_scale": None, "obs_normalization": None, "output": "clip",
+               "layers": [{"weight": w.tolist(), "bias": [0.0], "activation": "tanh"}]}
+    doc = {
+        "format": export.FORMAT, "format_version": export.FORMAT_VERSION, "algo": "ppo",
+        "name": "fake-ppo",
+        "observation_space": {"shape": [obs_dim], "low": [-1e3] * obs_dim, "high": [1e3] * obs_dim},
+        "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
+        "env_kwargs": {"scenario": "random", "control_dt": 1.0, "action_mode": "buoyancy",
+                       "observe_velocities": obs_dim == 10},
+        "network": network,
+        "weights_sha256": export.weights_sha256(network),
+    }
+    Path(path).write_text(json.dumps(doc))
+    return doc
+
+
+def test_exported_policy_entry(tmp_path, capsys):
+    pytest.importorskip("glider_gym.export")
+    good = tmp_path / "fake.json"
+    _exported_policy(good)
+    e = lb.resolve_entry(str(good))
+    assert e.kind == "model" and e.name == "fake-ppo" and "scenario" not in e.env_kwargs
+    board = lb.evaluate_entry(str(good), TINY, progress=False)
+    assert board["entries"]["fake-ppo"]["score"] is not None
+    # a corrupt file and a file for another observation space: errors naming the file
+    bad = tmp_path / "corrupt.json"
+    bad.write_text("{not json")
+    assert main(["evaluate", str(bad), "--suite", TINY, "--no-progress"]) == 2
+    assert str(bad) in capsys.readouterr().err
+    wrong = tmp_path / "wrong.json"
+    _exported_policy(wrong, obs_dim=10)
+    doc = json.loads(wrong.read_text())
+    doc["env_kwargs"]["observe_velocities"] = False  # claims the default env: 8 observations
+    wrong.write_text(json.dumps(doc))
+    assert main(["evaluate", str(wrong), "--suite", TINY, "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(wrong) in err and "(8,)" in err
+
+
+def test_ray_backend_equals_local(tiny_run):
+    ray = pytest.importorskip("ray")
+    suite = load_suite(TINY)
+    entries = lb.resolve_entries(["pid", "lb_policies:hold"])
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    try:
+        remote = lb.collect(suite, entries, list(suite.tracks), None, backend="ray",
+                            progress=False)
+    finally:
+        ray.shutdown()
+    for e in entries:
+        for t in suite.tracks:
+            local = _records(tiny_run, e.name, t.name)
+            assert [r["fingerprint"] for r in remote[e.name][t.name]] == [
+                r["fingerprint"] for r in local
+            ], (e.name, t.name)
+
+
+def test_local_process_pool_equals_one_process(tiny_run):
+    suite = load_suite(TINY)
+    entries = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"])
+    pooled = lb.collect(suite, entries, list(suite.tracks), None, workers=2, progress=False)
+    for e in entries:
+        for t in suite.tracks:
+            assert [r["fingerprint"] for r in pooled[e.name][t.name]] == [
+                r["fingerprint"] for r in _records(tiny_run, e.name, t.name)
+            ], (e.name, t.name)
+
+
+def test_shipped_baselines_are_default_entries(tmp_path, monkeypatch):
+    export = pytest.importorskip("glider_gym.export")
+    models = tmp_path / "models"
+    models.mkdir()
+    _exported_policy(models / "fake.json")
+    (models / "fake.record.json").write_text("{}")
+    monkeypatch.setattr(export, "MODELS_DIR", models)
+    assert lb.default_entries() == ["pid", "ladrc", "fladrc", "fake"]
+    e = lb.resolve_entry("fake")
+    assert e.kind == "model" and e.spec == "fake" and e.identity.startswith("model:")

@@ -1,0 +1,90 @@
+"""Benchmark suites: the shipped standard-v0, its identity, and bad input."""
+
+import copy
+import importlib.resources
+import json
+
+import pytest
+
+import glider_gym
+from glider_gym import suites
+from glider_gym.suites import canonical_json, load_suite
+
+#: sha256 of standard-v0's canonical JSON. Changing the suite changes this constant: a new
+#: suite needs a new name (standard-v1), never an edit of a published one.
+STANDARD_V0_CONTENT_SHA256 = "7a714b364035cd766c5137204b3dde58d5a1a4f7acc8c5d0ddbfdad280795555"
+
+
+def test_standard_v0_is_package_data():
+    path = importlib.resources.files("glider_gym") / "suites" / "standard-v0.json"
+    assert path.is_file()
+    assert "standard-v0" in suites.available_suites()
+
+
+def test_standard_v0_tracks():
+    s = load_suite("standard-v0")
+    names = [t.name for t in s.tracks]
+    assert names == ["paper-case2", "paper-case3", "sawtooth", "random-dive", "random-robust",
+                     "held-out"]
+    counts = {t.name: len(t.seeds) for t in s.tracks}
+    assert counts["random-dive"] == counts["random-robust"] == counts["held-out"] == 100
+    robust = s.track("random-robust").scenario
+    assert robust["uncertainty"]["hydro_delta"] == 0.1 and robust["depth_noise_std_m"] == 0.01
+    held = s.track("held-out").scenario
+    assert held["random_targets"]["depth_m"] == [20.0, 180.0]
+    assert held["uncertainty"]["hydro_delta"] == 0.2
+    # No evaluation seed of a random track lies in the documented training range.
+    r = s.training_seed_range
+    for t in s.tracks:
+        if t.name.startswith(("random", "held")):
+            assert all(not (r["min"] <= seed <= r["max"]) for seed in t.seeds), t.name
+    assert set(s.track("held-out").seeds).isdisjoint(s.track("random-dive").seeds)
+
+
+def test_suite_hash_is_stable_and_changes_with_the_suite(monkeypatch):
+    s = load_suite("standard-v0")
+    assert s.content_sha256 == STANDARD_V0_CONTENT_SHA256
+    # canonical: key order and whitespace do not matter
+    raw = json.loads(json.dumps(s.raw, indent=4, sort_keys=False))
+    shuffled = dict(reversed(list(raw.items())))
+    assert load_suite(shuffled).content_sha256 == s.content_sha256
+    changed = copy.deepcopy(s.raw)
+    changed["tracks"][3]["seeds"] = {"start": 1000000, "stop": 1000099}
+    other = load_suite(changed)
+    assert other.content_sha256 != s.content_sha256
+    assert other.suite_id != s.suite_id
+    # the suite id also follows the package (environment) version
+    before = s.suite_id
+    monkeypatch.setattr(glider_gym, "__version__", "999.0.0")
+    assert s.suite_id != before
+    assert canonical_json({"b": 1, "a": [1, 2]}) == '{"a":[1,2],"b":1}'
+
+
+def test_unknown_suite_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="unknown suite 'nope'.*standard-v0"):
+        load_suite("nope")
+    with pytest.raises(ValueError, match="does not exist"):
+        load_suite("/no/such/suite.json")
+
+
+def test_unknown_track_lists_the_valid_ones():
+    with pytest.raises(ValueError, match="unknown track 'x'.*paper-case2, paper-case3"):
+        load_suite().track("x")
+
+
+@pytest.mark.parametrize(
+    "patch, words",
+    [
+        ({"extra": 1}, "unknown key"),
+        ({"tracks": []}, "non-empty list"),
+        ({"tracks": [{"name": "a", "scenario": "nope", "seeds": [0]}]}, "scenario"),
+        ({"tracks": [{"name": "a", "scenario": "random", "seeds": []}]}, "no seeds"),
+        ({"tracks": [{"name": "a", "scenario": "random", "seeds": [1, 1]}]}, "duplicate seeds"),
+        ({"tracks": [{"name": "a", "scenario": "random", "seeds": [0], "x": 1}]}, "unknown key"),
+        ({"env_id": "Other-v0"}, "env_id"),
+    ],
+)
+def test_bad_suites_are_refused(patch, words):
+    raw = {**copy.deepcopy(load_suite().raw), **patch}
+    with pytest.raises(ValueError, match=words):
+        load_suite(raw)

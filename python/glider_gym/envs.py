@@ -72,8 +72,9 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
                + pump_weight·Σ|ΔU1| / (U1 range) + mass_weight·Σ|ΔU2| / (U2 range) ]
 
     (defaults 1, 10 m, 0.5, 0.05). On termination it also subtracts `termination_penalty`
-    (100) plus `depth_weight·(|e|/depth_scale_m)·t_left`, the cost of holding the final error
-    for the rest of the episode, so ending early never pays. Set with `reward={...}`.
+    (1000) plus `depth_weight·(|e|/depth_scale_m)·t_left`, the cost of holding the final error
+    for the rest of the episode, so that ending early does not pay (with a penalty of 100, PPO
+    learned to end episodes on purpose once near the target). Set with `reward={...}`.
 
     ## Starting State
 

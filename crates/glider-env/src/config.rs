@@ -33,8 +33,8 @@ impl ActionMode {
 /// `r = −[ depth_weight·(|e|/depth_scale_m)·control_dt
 ///        + pump_weight·Σ|ΔU1|/(U1 range) + mass_weight·Σ|ΔU2|/(U2 range) ]`
 /// and, on termination, `− termination_penalty − depth_weight·(|e|/depth_scale_m)·t_left`
-/// (the cost of holding the final error for the rest of the episode, so ending early never
-/// pays).
+/// (the cost of holding the final error for the rest of the episode; with the constant part
+/// at 100 PPO learned to end episodes on purpose near the target, hence 1000).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
@@ -52,7 +52,7 @@ impl Default for RewardConfig {
             depth_scale_m: 10.0,
             pump_weight: 0.5,
             mass_weight: 0.05,
-            termination_penalty: 100.0,
+            termination_penalty: 1000.0,
         }
     }
 }

@@ -318,3 +318,133 @@ def test_shipped_baselines_are_default_entries(tmp_path, monkeypatch):
     assert lb.default_entries() == ["pid", "ladrc", "fladrc", "fake"]
     e = lb.resolve_entry("fake")
     assert e.kind == "model" and e.spec == "fake" and e.identity.startswith("model:")
+
+
+def _run_lockstep_single(policy, options, seeds, *, what="policy", trace_index=None):
+    """The former `lb.run_lockstep`: one `GliderCore` per seed stepped in lock-step from
+    Python. The reference the native batch version must reproduce bit for bit."""
+    from glider_gym import _core
+    from glider_gym._options import options_json
+
+    opts = options_json(**options)
+    cores = [_core.GliderCore(opts) for _ in seeds]
+    n = len(cores)
+    act_dim = cores[0].action_dim
+    obs_dim = len(cores[0].obs_names)
+    check = getattr(policy, "check_env", None)
+    if callable(check):
+        check(obs_dim, act_dim)
+    obs = np.empty((n, obs_dim), dtype=np.float64)
+    worlds, last_info = [], []
+    for i, (c, s) in enumerate(zip(cores, seeds)):
+        c.set_metrics(True)
+        o, info = c.reset(int(s))
+        obs[i] = o
+        worlds.append(c.world_json())
+        last_info.append(info)
+    active = np.ones(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    returns = [0.0] * n
+    trace = None
+    if trace_index is not None:
+        inf = last_info[trace_index]
+        trace = {"t": [inf["t"]], "z": [inf["state"]["z"]], "target": [inf["target_depth"]]}
+    while active.any():
+        act = np.asarray(policy(obs.copy()), dtype=np.float64)
+        if act.ndim == 1 and act_dim == 1 and act.shape[0] == n:
+            act = act[:, None]
+        assert act.shape == (n, act_dim) and np.isfinite(act).all()
+        for i in np.flatnonzero(active).tolist():
+            o, r, term, trunc, info = cores[i].step(act[i])
+            obs[i] = o
+            returns[i] += float(r)
+            steps[i] += 1
+            last_info[i] = info
+            if trace is not None and i == trace_index:
+                trace["t"].append(info["t"])
+                trace["z"].append(info["state"]["z"])
+                trace["target"].append(info["target_depth"])
+            if term or trunc:
+                active[i] = False
+    out = []
+    for i, s in enumerate(seeds):
+        info = last_info[i]
+        st = info["state"]
+        final_state = {
+            "t": float(info["t"]), "x": st["x"], "z": st["z"], "theta": st["theta"],
+            "q": st["q"], "u": st["u"], "w": st["w"], "u1": float(info["u1"]),
+            "u2": float(info["u2"]), "target": float(info["target_depth"]),
+        }
+        out.append({
+            "seed": int(s), "steps": int(steps[i]), "episode_return": returns[i],
+            "metrics": json.loads(cores[i].episode_metrics_json()), "final_state": final_state,
+            "world_json": worlds[i],
+        })
+    return out, trace
+
+
+def _mixed_policy(act_dim, seen):
+    """Rows 0, 4, 8, ... surface from the 4th call (terminate early), rows 1, 5, ... pump down
+    (leave the envelope), the rest hold depth (run to the scenario's end). Every action also
+    depends on the mean of ALL rows, finished episodes included, so the results are identical
+    only if the batch the policy sees is. Records every batch it is called with."""
+
+    def policy(obs):
+        seen.append(obs.copy())
+        n = obs.shape[0]
+        a = np.clip(0.1 * obs[:, 2:3] - 2.0 * obs[:, 3:4], -1.0, 1.0)
+        a = np.repeat(a, act_dim, axis=1) + 1e-3 * np.tanh(obs.mean())
+        rows = np.arange(n)
+        if len(seen) > 3:
+            a[rows % 4 == 0] = -1.0
+        a[rows % 4 == 1] = 1.0
+        return a[:, 0] if act_dim == 1 else a  # a 1-D batch of actions is accepted too
+
+    return policy
+
+
+def _bits(x):
+    """Exact comparison of nested records (floats by their bits, NaN == NaN)."""
+    if isinstance(x, float):
+        return ("f", x.hex())
+    if isinstance(x, dict):
+        return {k: _bits(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_bits(v) for v in x]
+    return x
+
+
+@pytest.mark.parametrize("extra, n, threads", [
+    ({}, 7, None),
+    ({}, 20, None),  # 20 envs x 100 substeps: stepped in parallel on a multi-core machine
+    ({"control_dt": 0.5}, 9, 1),
+    ({"action_mode": "direct", "control_dt": 2.0}, 6, 2),
+])
+def test_batch_lockstep_equals_the_single_core_lockstep(extra, n, threads):
+    suite = load_suite(TINY)
+    track = suite.tracks[1]
+    options = {**track.env_options(), **extra}
+    seeds = [5 + 3 * i for i in range(n)]
+    act_dim = 2 if extra.get("action_mode") == "direct" else 1
+    for trace_index in (0, 1, 2):  # surfaces, leaves the envelope, holds to the end
+        seen_single, seen_batch = [], []
+        ref, ref_tr = _run_lockstep_single(_mixed_policy(act_dim, seen_single), options, seeds,
+                                           trace_index=trace_index)
+        new, new_tr = lb.run_lockstep(_mixed_policy(act_dim, seen_batch), options, seeds,
+                                      trace_index=trace_index, num_threads=threads)
+        assert len(seen_batch) == len(seen_single)
+        for a, b in zip(seen_single, seen_batch):
+            assert a.tobytes() == b.tobytes()
+        assert _bits(new) == _bits(ref)
+        assert _bits(new_tr) == _bits(ref_tr)
+        for r in new:
+            assert type(r["episode_return"]) is float and type(r["steps"]) is int
+        ends = [(r["metrics"]["terminated"], r["steps"]) for r in new]
+        max_steps = max(s for _, s in ends)
+        assert any(t for t, _ in ends), "some episodes terminate"
+        assert any(not t and s == max_steps for t, s in ends), "some run to the end"
+        assert len({s for _, s in ends}) > 1, "episodes end at different steps"
+    # the default suite's entries too, on the fixed-world track
+    ref, _ = _run_lockstep_single(lb_policies.hold, suite.tracks[0].env_options(), [0, 1])
+    new, _ = lb.run_lockstep(lb_policies.hold, suite.tracks[0].env_options(), [0, 1])
+    assert _bits(new) == _bits(ref)

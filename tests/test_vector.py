@@ -307,3 +307,43 @@ def test_gil_is_released_while_stepping():
 def test_glider_gym_exports():
     assert glider_gym.ENV_ID in gym.registry
     assert gym.registry[glider_gym.ENV_ID].vector_entry_point == "glider_gym.vector:GliderVectorEnv"
+
+
+def test_batch_core_metrics_equal_single_core_metrics():
+    """`GliderBatchCore.set_metrics`: the final metrics and world of every episode (first and
+    autoreset ones, terminated or truncated) equal a `GliderCore`'s for the same seeds."""
+    from glider_gym import _core
+    from glider_gym._options import options_json
+
+    opts = options_json(**NOISY)
+    n, rng = 4, np.random.default_rng(3)
+    batch = _core.GliderBatchCore(opts, n)
+    assert not batch.metrics and batch.episode_metrics_json(0) is None
+    batch.set_metrics(True)
+    assert batch.metrics
+    batch.reset([11, 12, 13, 14])
+    singles = [_core.GliderCore(opts) for _ in range(n)]
+    for c, s in zip(singles, batch.seeds):
+        c.set_metrics(True)
+        c.reset(s)
+    assert [batch.world_json(i) for i in range(n)] == [c.world_json() for c in singles]
+    ends = terms = 0
+    for _ in range(60):
+        acts = rng.uniform(-1, 1, size=(n, 1))
+        next_seeds = batch.next_seeds
+        _, rewards, term, trunc, _ = batch.step(acts)
+        for i, c in enumerate(singles):
+            _, r, t, tr, _ = c.step(acts[i])
+            assert rewards[i] == r and bool(term[i]) == t and bool(trunc[i]) == tr
+            if t or tr:
+                ends += 1
+                terms += t
+                assert batch.final_metrics_json(i) == c.episode_metrics_json()
+                assert batch.final_world_json(i) == c.world_json()
+                c.reset(next_seeds[i])
+            else:
+                assert batch.final_metrics_json(i) is None and batch.final_world_json(i) is None
+            assert batch.episode_metrics_json(i) == c.episode_metrics_json()
+    assert ends > n and terms > 0
+    with pytest.raises(ValueError, match="index"):
+        batch.final_metrics_json(n)

@@ -33,10 +33,11 @@ the suite's scenario/params and the seed, never on the entry's control rate; eve
 record carries `world_sha256` of the realised world, and the leaderboard refuses to rank
 entries whose worlds differ for the same (track, seed).
 
-Python entries are evaluated in lock-step: one `GliderCore` per seed (metrics on), the policy
-called once per control step on the stacked observations of a chunk of `CHUNK_SIZE` seeds (in
-suite order). Finished episodes keep their final observation in the batch and their actions
-are ignored, so the batch the policy sees, and therefore every bit of the result, depends only
+Python entries are evaluated on the native vector env: one `GliderBatchCore` per chunk of
+`CHUNK_SIZE` seeds (in suite order, metrics on, stepped in Rust on all cores with the GIL
+released), the policy called once per control step on the stacked observations. Finished
+episodes keep their final observation in the batch and their actions and results are ignored
+(the env autoresets and is fed zeros), so the batch the policy sees, and therefore every bit of the result, depends only
 on the chunk's seeds, not on when its episodes end nor on the machine the chunk runs on.
 Metrics are computed by the core at every physics substep, so they mean the same whatever
 `control_dt` an entry acts at.
@@ -379,6 +380,15 @@ def _run_reference(
     return out
 
 
+def _final_state(info: dict[str, Any]) -> dict[str, float]:
+    st = info["state"]
+    return {
+        "t": float(info["t"]), "x": st["x"], "z": st["z"], "theta": st["theta"],
+        "q": st["q"], "u": st["u"], "w": st["w"], "u1": float(info["u1"]),
+        "u2": float(info["u2"]), "target": float(info["target_depth"]),
+    }
+
+
 def run_lockstep(
     policy: Callable[[np.ndarray], Any],
     options: dict[str, Any],
@@ -386,36 +396,45 @@ def run_lockstep(
     *,
     what: str = "policy",
     trace_index: int | None = None,
+    num_threads: int | None = None,
 ) -> tuple[list[dict[str, Any]], dict[str, list[float]] | None]:
-    """Step one GliderCore per seed in lock-step, calling `policy` on the stacked observations.
+    """Run one episode per seed on the native vector env (`_core.GliderBatchCore`, metrics
+    on), calling `policy` once per control step on the stacked (N, obs_dim) observations.
+
+    Env i is reset with seeds[i]. When its episode ends (terminated or truncated) its final
+    observation, info and metrics are kept and the env is ignored from then on: the batch
+    autoresets it, but the policy keeps seeing its final observation, its actions are replaced
+    by zeros and its results are never read. So every record depends only on the seeds, not on
+    when the other episodes end. `num_threads`: threads stepping the batch (None: all cores).
 
     Returns per seed a dict (seed, steps, episode_return, metrics, final_state, world_json)
     and, for `trace_index`, the columns t, z, target of that episode. This is the one place
-    Python entries are evaluated (to be swapped for the native vector env once it exposes
-    metrics).
+    Python entries are evaluated.
     """
-    opts = options_json(**options)
-    cores = [_core.GliderCore(opts) for _ in seeds]
-    n = len(cores)
-    act_dim = cores[0].action_dim
-    obs_dim = len(cores[0].obs_names)
+    seed_list = [int(s) for s in seeds]
+    n = len(seed_list)
+    if n == 0:
+        return [], None
+    batch = _core.GliderBatchCore(options_json(**options), n, num_threads=num_threads)
+    act_dim = batch.action_dim
+    obs_dim = batch.obs_dim
     check = getattr(policy, "check_env", None)
     if callable(check):
         check(obs_dim, act_dim)
-    obs = np.empty((n, obs_dim), dtype=np.float64)
-    worlds, last_info = [], []
-    for i, (c, s) in enumerate(zip(cores, seeds)):
-        c.set_metrics(True)
-        o, info = c.reset(int(s))
-        obs[i] = o
-        worlds.append(c.world_json())
-        last_info.append(info)
+    batch.set_metrics(True)
+    o, infos = batch.reset(seed_list)
+    obs = np.array(o, dtype=np.float64)
+    worlds = [batch.world_json(i) for i in range(n)]
+    names = batch.info_names
+    k_t, k_z, k_target = names.index("t"), names.index("state.z"), names.index("target_depth")
     active = np.ones(n, dtype=bool)
-    steps = np.zeros(n, dtype=np.int64)
+    steps = [0] * n
     returns = [0.0] * n
+    final_info: list[dict[str, Any] | None] = [None] * n
+    final_metrics: list[str | None] = [None] * n
     trace: dict[str, list[float]] | None = None
     if trace_index is not None:
-        inf = last_info[trace_index]
+        inf = batch.info(trace_index)
         trace = {"t": [inf["t"]], "z": [inf["state"]["z"]], "target": [inf["target_depth"]]}
     while active.any():
         raw = policy(obs.copy())
@@ -429,32 +448,40 @@ def run_lockstep(
             )
         if not np.isfinite(act).all():
             raise ValueError(f"{what}: returned non-finite actions")
+        act = np.where(active[:, None], act, 0.0)
+        o, rewards, term, trunc, infos = batch.step(act)
+        ended = (term | trunc) & active
+        live = np.flatnonzero(active & ~ended)
+        obs[live] = o[live]
         for i in np.flatnonzero(active).tolist():
-            o, r, term, trunc, info = cores[i].step(act[i])
-            obs[i] = o
-            returns[i] += float(r)
+            returns[i] += float(rewards[i])
             steps[i] += 1
-            last_info[i] = info
-            if trace is not None and i == trace_index:
-                trace["t"].append(info["t"])
-                trace["z"].append(info["state"]["z"])
-                trace["target"].append(info["target_depth"])
-            if term or trunc:
-                active[i] = False
+        for i in np.flatnonzero(ended).tolist():
+            fo = batch.final_observation(i)
+            info = batch.final_info(i)
+            assert fo is not None and info is not None
+            obs[i] = fo
+            final_info[i] = info
+            final_metrics[i] = batch.final_metrics_json(i)
+        if trace is not None and trace_index is not None and active[trace_index]:
+            done = final_info[trace_index]
+            if done is not None:  # ended at this step: its final info
+                trace["t"].append(done["t"])
+                trace["z"].append(done["state"]["z"])
+                trace["target"].append(done["target_depth"])
+            else:
+                row = infos[trace_index]
+                trace["t"].append(float(row[k_t]))
+                trace["z"].append(float(row[k_z]))
+                trace["target"].append(float(row[k_target]))
+        active &= ~ended
     out = []
-    for i, s in enumerate(seeds):
-        info = last_info[i]
-        st = info["state"]
-        final_state = {
-            "t": float(info["t"]), "x": st["x"], "z": st["z"], "theta": st["theta"],
-            "q": st["q"], "u": st["u"], "w": st["w"], "u1": float(info["u1"]),
-            "u2": float(info["u2"]), "target": float(info["target_depth"]),
-        }
-        metrics_json = cores[i].episode_metrics_json()
-        assert metrics_json is not None
+    for i, s in enumerate(seed_list):
+        info, metrics_json = final_info[i], final_metrics[i]
+        assert info is not None and metrics_json is not None
         out.append({
-            "seed": int(s), "steps": int(steps[i]), "episode_return": returns[i],
-            "metrics": json.loads(metrics_json), "final_state": final_state,
+            "seed": s, "steps": steps[i], "episode_return": returns[i],
+            "metrics": json.loads(metrics_json), "final_state": _final_state(info),
             "world_json": worlds[i],
         })
     return out, trace

@@ -54,6 +54,7 @@ use crate::config::EnvConfig;
 use crate::dynamics::STATE_NAMES;
 use crate::env::{GliderEnv, StepInfo, StepOutcome};
 use crate::error::{GliderError, Result};
+use crate::metrics::EpisodeMetrics;
 
 /// The ChaCha8 stream of a reset seed that [`next_episode_seed`] reads (after the env's
 /// scenario = 0, parameter = 1 and noise = 2 streams).
@@ -172,6 +173,7 @@ pub struct GliderBatch {
     pool: Option<rayon::ThreadPool>,
     threads: usize,
     is_reset: bool,
+    metrics: bool,
     // results of the last reset/step, row-major by env
     obs: Vec<f64>,
     final_obs: Vec<f64>,
@@ -207,6 +209,7 @@ impl GliderBatch {
             pool: None,
             threads: rayon::current_num_threads(),
             is_reset: false,
+            metrics: false,
             obs: vec![0.0; num_envs * d],
             final_obs: vec![0.0; num_envs * d],
             rewards: vec![0.0; num_envs],
@@ -471,6 +474,27 @@ impl GliderBatch {
         let s = &self.slots[i];
         s.ended.then_some(&s.final_env)
     }
+    /// Switch the per-substep control metrics on or off for every env of the batch (the
+    /// spare env each slot swaps in for autoresets included), as [`GliderEnv::set_metrics`]:
+    /// takes effect at the next reset. With metrics on, [`Self::final_metrics`] gives the
+    /// metrics of an episode that ended at the last step, and `env(i).episode_metrics()`
+    /// those of the current one.
+    pub fn set_metrics(&mut self, on: bool) {
+        for s in &mut self.slots {
+            s.env.set_metrics(on);
+            s.final_env.set_metrics(on);
+        }
+        self.metrics = on;
+    }
+    /// Whether metrics are on (see [`Self::set_metrics`]).
+    pub fn metrics(&self) -> bool {
+        self.metrics
+    }
+    /// The control metrics of the episode env `i` ended at the last step, if it did and
+    /// metrics are on (the same as a single env's `episode_metrics()` after that step).
+    pub fn final_metrics(&self, i: usize) -> Option<EpisodeMetrics> {
+        self.final_env(i).and_then(GliderEnv::episode_metrics)
+    }
     /// Env `i` in its current episode.
     pub fn env(&self, i: usize) -> &GliderEnv {
         &self.slots[i].env
@@ -639,6 +663,84 @@ mod tests {
             50,
             Some(2),
         );
+    }
+
+    /// With metrics on, every episode's metrics (first episodes and autoreset ones, ended by
+    /// termination, the time limit or the scenario's end) equal a single env's for the same
+    /// seeds and actions.
+    #[test]
+    fn batch_metrics_equal_single_env_metrics() {
+        let runs = [
+            (
+                json!({"scenario": {"base": "random", "depth_noise_std_m": 0.2,
+                                    "uncertainty": {"hydro_delta": 0.1}}}),
+                Some(17),
+                Some(3),
+            ),
+            (
+                json!({"scenario": {"base": "paper-case2", "duration_s": 12.0},
+                       "control_dt": 0.5}),
+                None,
+                Some(1),
+            ),
+        ];
+        for (opts, limit, threads) in runs {
+            let c = cfg(opts);
+            let n = 7;
+            let mut batch = GliderBatch::new(c.clone(), n)
+                .unwrap()
+                .with_num_threads(threads)
+                .unwrap()
+                .with_max_episode_steps(limit)
+                .unwrap()
+                .with_parallel_min_substeps(0);
+            assert!(!batch.metrics());
+            batch.set_metrics(true);
+            assert!(batch.metrics());
+            let mut singles: Vec<GliderEnv> = (0..n)
+                .map(|_| {
+                    let mut e = GliderEnv::new(c.clone()).unwrap();
+                    e.set_metrics(true);
+                    e
+                })
+                .collect();
+            let mut seeds: Vec<u64> = (0..n as u64).map(|i| 40 + 3 * i).collect();
+            batch.reset_with_seeds(&seeds).unwrap();
+            for (e, &s) in singles.iter_mut().zip(&seeds) {
+                e.reset(s);
+            }
+            let a = batch.action_dim();
+            let json = |m: Option<EpisodeMetrics>| serde_json::to_string(&m.unwrap()).unwrap();
+            let (mut ends, mut terms) = (0, 0);
+            for k in 0..60 {
+                let acts: Vec<f64> = (0..n).flat_map(|i| action(i, k, a)).collect();
+                batch.step(&acts).unwrap();
+                for (i, e) in singles.iter_mut().enumerate() {
+                    let o = e.step(&acts[i * a..(i + 1) * a]).unwrap();
+                    let ended =
+                        o.terminated || o.truncated || limit.is_some_and(|l| e.steps() >= l);
+                    assert_eq!(batch.ended(i), ended);
+                    if ended {
+                        ends += 1;
+                        terms += o.terminated as usize;
+                        assert_eq!(json(batch.final_metrics(i)), json(e.episode_metrics()));
+                        seeds[i] = next_episode_seed(seeds[i]);
+                        e.reset(seeds[i]);
+                    } else {
+                        assert!(batch.final_metrics(i).is_none());
+                    }
+                    let current = batch.env(i).episode_metrics();
+                    assert_eq!(json(current), json(e.episode_metrics()));
+                }
+            }
+            assert!(ends > n && terms > 0, "ends {ends}, terminations {terms}");
+        }
+        // metrics off: none
+        let mut b = GliderBatch::new(cfg(json!({"scenario": "paper-case2"})), 2).unwrap();
+        b.reset(0).unwrap();
+        b.step(&[-1.0, 1.0]).unwrap();
+        assert!(b.ended(0) && b.final_metrics(0).is_none());
+        assert!(b.env(1).episode_metrics().is_none());
     }
 
     #[test]

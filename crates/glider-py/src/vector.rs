@@ -198,6 +198,46 @@ impl GliderBatchCore {
             .transpose()
     }
 
+    /// Switch per-substep control metrics on or off for every env, including the spare env
+    /// each slot uses for autoresets (from the next reset, as `GliderCore.set_metrics`).
+    fn set_metrics(&mut self, on: bool) {
+        self.batch.set_metrics(on);
+    }
+
+    /// The control metrics of the episode env i ended at the last step, as JSON (the same as
+    /// `GliderCore.episode_metrics_json()` after that step), or None if it did not end at the
+    /// last step or metrics are off.
+    fn final_metrics_json(&self, index: usize) -> PyResult<Option<String>> {
+        self.check_index(index)?;
+        self.batch
+            .final_metrics(index)
+            .map(|m| serde_json::to_string(&m))
+            .transpose()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// The control metrics of env i's current episode so far as JSON, or None if metrics are off.
+    fn episode_metrics_json(&self, index: usize) -> PyResult<Option<String>> {
+        self.check_index(index)?;
+        self.batch
+            .env(index)
+            .episode_metrics()
+            .map(|m| serde_json::to_string(&m))
+            .transpose()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
+    /// The world of the episode env i ended at the last step (as `world_json` before the
+    /// autoreset), or None if it did not end at the last step.
+    fn final_world_json(&self, index: usize) -> PyResult<Option<String>> {
+        self.check_index(index)?;
+        self.batch
+            .final_env(index)
+            .map(|e| serde_json::to_string(e.world()))
+            .transpose()
+            .map_err(|e| PyRuntimeError::new_err(e.to_string()))
+    }
+
     /// Env i's info in its current episode (after an autoreset: the reset info).
     fn info<'py>(&self, py: Python<'py>, index: usize) -> PyResult<Bound<'py, PyDict>> {
         self.check_index(index)?;
@@ -276,6 +316,11 @@ impl GliderBatchCore {
     #[getter]
     fn time_limit(&self) -> Option<u64> {
         self.batch.time_limit()
+    }
+    /// Whether control metrics are on (`set_metrics`).
+    #[getter]
+    fn metrics(&self) -> bool {
+        self.batch.metrics()
     }
     #[getter]
     fn num_threads(&self) -> usize {

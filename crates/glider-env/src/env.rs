@@ -1,6 +1,6 @@
 //! The depth-tracking environment: `reset(seed)` and `step(action)` over eq. (5).
 
-use glider_controllers::{Pid, PidConfig};
+use glider_controllers::{Controller, Pid, PidConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -319,7 +319,7 @@ impl GliderEnv {
         self.steps = 0;
         self.segment = 0;
         self.u1.reset_to(0.0);
-        self.autopilot = Pid::new(*self.autopilot.config()).expect("validated at construction");
+        self.autopilot.reset();
         self.ff = self.feedforward(0);
         // U2 starts at the balance of the initial pitch at rest (the glider is trimmed).
         let u2_0 = self

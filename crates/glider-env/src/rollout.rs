@@ -210,7 +210,9 @@ pub fn run_episode(
         seed,
         steps,
         episode_return: ret,
-        metrics: env.episode_metrics().expect("metrics enabled"),
+        metrics: env.episode_metrics().ok_or_else(|| {
+            GliderError::invalid("metrics", "off", "run_episode enables them before reset")
+        })?,
         trajectory: traj,
     })
 }

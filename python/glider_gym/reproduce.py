@@ -146,28 +146,19 @@ def figures(results: dict[str, Any], out: Path) -> list[str]:
     ax.legend()
     save(fig, "fig16_case3_vertical_velocity.png")
     saw = results["sawtooth"]
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for n, ep in saw.items():
-        tr = ep.trajectory
-        ax.plot(tr["x"], tr["z"], label=n.upper())
-    ax.invert_yaxis()
-    ax.set(xlabel="x (m)", ylabel="depth (m)", title="sawtooth trajectory")
-    ax.legend()
-    save(fig, "fig17_sawtooth_trajectory.png")
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for n, ep in saw.items():
-        tr = ep.trajectory
-        ax.plot(tr["t"], tr["u2"], label=n.upper())
-    ax.set(xlabel="t (s)", ylabel="U2 (m)", title="sawtooth: U2")
-    ax.legend()
-    save(fig, "fig18_sawtooth_u2.png")
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for n, ep in saw.items():
-        tr = ep.trajectory
-        ax.plot(tr["t"], tr["theta"], label=n.upper())
-    ax.set(xlabel="t (s)", ylabel="θ (rad)", title="sawtooth: pitch")
-    ax.legend()
-    save(fig, "fig19_sawtooth_pitch.png")
+    for xcol, ycol, xlabel, ylabel, title, name in [
+        ("x", "z", "x (m)", "depth (m)", "sawtooth trajectory", "fig17_sawtooth_trajectory.png"),
+        ("t", "u2", "t (s)", "U2 (m)", "sawtooth: U2", "fig18_sawtooth_u2.png"),
+        ("t", "theta", "t (s)", "θ (rad)", "sawtooth: pitch", "fig19_sawtooth_pitch.png"),
+    ]:
+        fig, ax = plt.subplots(figsize=(6, 3.5))
+        for n, ep in saw.items():
+            ax.plot(ep.trajectory[xcol], ep.trajectory[ycol], label=n.upper())
+        if ycol == "z":
+            ax.invert_yaxis()
+        ax.set(xlabel=xlabel, ylabel=ylabel, title=title)
+        ax.legend()
+        save(fig, name)
     return written
 
 

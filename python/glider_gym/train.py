@@ -18,8 +18,9 @@ What a run does:
   (`{"scenario": "random", "control_dt": 1.0, "action_mode": "buoyancy",
   "observe_velocities": False}`), updated by the hyperparameters: the built-in ones (those of
   the committed baselines) use `control_dt` 0.2 s and `reward={"termination_penalty": 1000}`
-  (baselines/README.md explains why). They are saved with the model, because the policy only
-  makes sense in the env it was trained in.
+  (PPO: `{"termination_penalty": 10000, "depth_scale_m": 1}`; baselines/README.md explains
+  why). They are saved with the model, because the policy only makes sense in the env it was
+  trained in.
 - **Training seeds.** Every training episode is reset with an explicit seed drawn from
   `[0, TRAIN_SEED_LIMIT)` = `[0, 1_000_000)` by a generator seeded with the run's `--seed`
   (which must itself be below the limit). The leaderboard's held-out track uses seeds
@@ -82,16 +83,16 @@ DEFAULT_OBS_SCALE: dict[str, float] = {
 #: Built-in hyperparameters: those of the committed baselines (baselines/hparams/*.json,
 #: tests/test_export.py checks they agree). Note `control_dt` 0.2 s and the termination
 #: penalty of 1000 (see baselines/README.md for why).
-DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 1500000,
+DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
          "seed": 0,
          "num_envs": 8,
-         "reward_scale": 0.01,
+         "reward_scale": 0.001,
          "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "tanh"},
          "model_kwargs": {"learning_rate": 0.0003,
                           "n_steps": 1024,
                           "batch_size": 512,
                           "n_epochs": 10,
-                          "gamma": 0.998,
+                          "gamma": 0.999,
                           "gae_lambda": 0.98,
                           "clip_range": 0.2,
                           "ent_coef": 0.0,
@@ -101,8 +102,8 @@ DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 1500000,
                         "control_dt": 0.2,
                         "action_mode": "buoyancy",
                         "observe_velocities": False,
-                        "reward": {"termination_penalty": 1000.0}},
-         "obs_scale": {"depth_error_m": 1.0}},
+                        "reward": {"termination_penalty": 10000.0, "depth_scale_m": 1.0}},
+         "obs_scale": {"depth_error_m": 20.0}},
  "sac": {"timesteps": 100000,
          "seed": 0,
          "num_envs": 4,

@@ -26,7 +26,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import gymnasium as gym
 import numpy as np
@@ -324,13 +324,13 @@ def measurement_cells(m: Measurement) -> list[tuple[str, str, str, str]]:
     return rows
 
 
-def print_table(measurements: list[Measurement]) -> None:
+def print_table(measurements: list[Measurement], ratios: list[Ratio] | None = None) -> None:
     by_key = {m.key: m for m in measurements}
     rows: list[tuple[str, str, str, str]] = []
     for m in measurements:
         rows += measurement_cells(m)
     ratio_rows: list[tuple[str, str, str, str]] = []
-    for r in RATIOS:
+    for r in RATIOS if ratios is None else ratios:
         try:
             v = r.value(by_key)
         except KeyError:  # a section was left out
@@ -359,6 +359,26 @@ def print_table(measurements: list[Measurement]) -> None:
     print(line)
 
 
+def run_interleaved(
+    sections: list[Any], scale: float, repeats: int, ratios: list[Ratio] | None = None
+) -> None:
+    """Build every section's measurements, warm up once, run `repeats` interleaved rounds
+    (each measurement once per round, so all see the same machine), print one table."""
+    measurements = [m for section in sections for m in section(scale)]
+    runners = [m.prepare() for m in measurements]
+    for run in runners:  # warm-up (caches, first-call checks of the wrappers), not recorded
+        run()
+    start = time.perf_counter()
+    for _ in range(repeats):
+        for m, run in zip(measurements, runners):
+            m.record(run())
+    print(
+        f"{repeats} interleaved rounds in {time.perf_counter() - start:.1f} s; "
+        "each row is the best (minimum) time per unit over the rounds"
+    )
+    print_table(measurements, ratios)
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=9, help="interleaved rounds (best is kept)")
@@ -367,19 +387,7 @@ def main(argv: list[str] | None = None) -> None:
 
     for line in machine():
         print(line)
-    measurements = [m for section in SECTIONS for m in section(args.scale)]
-    runners = [m.prepare() for m in measurements]
-    for run in runners:  # warm-up (caches, first-call checks of the wrappers), not recorded
-        run()
-    start = time.perf_counter()
-    for _ in range(args.repeats):
-        for m, run in zip(measurements, runners):
-            m.record(run())
-    print(
-        f"{args.repeats} interleaved rounds in {time.perf_counter() - start:.1f} s; "
-        "each row is the best (minimum) time per unit over the rounds"
-    )
-    print_table(measurements)
+    run_interleaved(SECTIONS, args.scale, args.repeats)
 
 
 if __name__ == "__main__":

@@ -249,16 +249,6 @@ SECTIONS: list[Callable[[float], list[Measurement]]] = [
 ]
 
 
-def print_table(measurements: list[Measurement]) -> None:
-    # bench_env.print_table prints bench_env.RATIOS; show this file's instead
-    saved = bench_env.RATIOS
-    bench_env.RATIOS = RATIOS
-    try:
-        bench_env.print_table(measurements)
-    finally:
-        bench_env.RATIOS = saved
-
-
 def scan_threshold(repeats: int) -> None:
     """Time the native vector env's step loop (with its Python info building: the realistic
     gap between steps) sequentially (`num_threads=1`) and forced parallel on all cores
@@ -303,19 +293,7 @@ def main(argv: list[str] | None = None) -> None:
     for line in bench_env.machine():
         print(line)
     sections = [s for s in SECTIONS if not (args.no_sb3 and s is sb3_section)]
-    measurements = [m for section in sections for m in section(args.scale)]
-    runners = [m.prepare() for m in measurements]
-    for run in runners:  # warm-up, not recorded
-        run()
-    start = time.perf_counter()
-    for _ in range(args.repeats):
-        for m, run in zip(measurements, runners):
-            m.record(run())
-    print(
-        f"{args.repeats} interleaved rounds in {time.perf_counter() - start:.1f} s; "
-        "each row is the best (minimum) time per unit over the rounds"
-    )
-    print_table(measurements)
+    bench_env.run_interleaved(sections, args.scale, args.repeats, RATIOS)
 
 
 if __name__ == "__main__":

@@ -14,6 +14,14 @@ from glider_gym._options import options_json
 
 _META = _core.metadata()
 
+#: Unseeded episodes draw their seed from [0, SEED_HIGH) of the env's `np_random`.
+SEED_HIGH = 2**63 - 1
+
+
+def draw_episode_seed(rng: np.random.Generator) -> int:
+    """The seed of an unseeded episode (shared by the single and the vector envs)."""
+    return int(rng.integers(0, SEED_HIGH))
+
 
 class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     """
@@ -201,7 +209,7 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"unknown reset option(s) {sorted(options)}; GliderDepth-v0 takes none "
                 "(pass scenario/params to gymnasium.make)"
             )
-        episode_seed = seed if seed is not None else int(self.np_random.integers(0, 2**63 - 1))
+        episode_seed = seed if seed is not None else draw_episode_seed(self.np_random)
         obs, info = self._core.reset(episode_seed)
         if self.render_mode is not None:
             self._history = {k: [] for k in ("t", "depth", "target", "pitch", "u1", "u2")}

@@ -30,15 +30,10 @@ from gymnasium.vector.utils import batch_space
 
 from glider_gym import _core
 from glider_gym._options import options_json
-from glider_gym.envs import GliderDepthEnv
+from glider_gym.envs import GliderDepthEnv, draw_episode_seed
 
-#: Unseeded episode seeds are drawn from [0, _SEED_HIGH), as `GliderDepthEnv.reset` does.
-_SEED_HIGH = 2**63 - 1
-
-
-def _draw_episode_seed(rng: np.random.Generator) -> int:
-    # The same draw as GliderDepthEnv.reset(seed=None) (tests/test_vector.py checks they agree).
-    return int(rng.integers(0, _SEED_HIGH))
+# The same draw as GliderDepthEnv.reset(seed=None) (tests/test_vector.py checks they agree).
+_draw_episode_seed = draw_episode_seed
 
 
 class _Batch:

@@ -23,12 +23,20 @@ pub struct Setpoint {
 
 /// Random targets drawn at reset: `count` segments of equal length over the episode, each
 /// target uniform in `depth_m`, successive targets at least `min_change_m` apart.
+///
+/// `pitch_lead_s` (optional, `[min, max]` s): before each change of target the pitch reference
+/// turns to the coming glide's `lead` seconds early, `lead` uniform in the range (at most half
+/// a segment), while the depth target still holds, as the sawtooth (Figs. 17-19) and a real
+/// glider do at the bottom and top of a yo. Absent (the default), no lead is drawn and the
+/// realised worlds are those of a scenario without the field.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RandomTargets {
     pub count: [u32; 2],
     pub depth_m: [f64; 2],
     pub min_change_m: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pitch_lead_s: Option<[f64; 2]>,
 }
 
 impl Default for RandomTargets {
@@ -37,6 +45,7 @@ impl Default for RandomTargets {
             count: [1, 1],
             depth_m: [30.0, 150.0],
             min_change_m: 10.0,
+            pitch_lead_s: None,
         }
     }
 }
@@ -408,6 +417,16 @@ impl Scenario {
                         "must lie in [0, max_depth_m)",
                     ));
                 }
+                if let Some(lead) = r.pitch_lead_s {
+                    check_range("scenario.random_targets.pitch_lead_s", lead, true)?;
+                    if lead[0] < 0.0 {
+                        return Err(GliderError::invalid(
+                            "scenario.random_targets.pitch_lead_s",
+                            format!("[{}, {}]", lead[0], lead[1]),
+                            "must be >= 0 s",
+                        ));
+                    }
+                }
                 if r.count[1] > 1 && r.min_change_m > r.depth_m[1] - r.depth_m[0] {
                     return Err(GliderError::invalid(
                         "scenario.random_targets.min_change_m",
@@ -531,7 +550,25 @@ impl Scenario {
                         pitch_rad: None,
                     }
                 })
-                .collect();
+                .collect::<Vec<_>>();
+            if let Some(lead) = r.pitch_lead_s {
+                let mut with_lead = Vec::with_capacity(2 * out.schedule.len());
+                let mut prev = self.initial_depth_m;
+                for (k, s) in out.schedule.iter().enumerate() {
+                    if k > 0 {
+                        let l = uniform(rng, lead).min(0.5 * seg);
+                        let sign = if s.depth_m >= prev { -1.0 } else { 1.0 };
+                        with_lead.push(Setpoint {
+                            t_s: s.t_s - l,
+                            depth_m: prev,
+                            pitch_rad: Some(sign * self.glide_pitch_rad),
+                        });
+                    }
+                    prev = s.depth_m;
+                    with_lead.push(s.clone());
+                }
+                out.schedule = with_lead;
+            }
             out.random_targets = None;
         }
         // resolve "auto" pitch from the world alone (previous target), never from the state
@@ -644,6 +681,39 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("/nonexistent/x.json"), "{e}");
+    }
+
+    #[test]
+    fn pitch_lead_turns_the_pitch_before_each_change_only_when_asked() {
+        let plain = Scenario::from_spec(&json!({"base": "random", "duration_s": 1200.0,
+            "random_targets": {"count": [3, 3], "depth_m": [20.0, 150.0]}}))
+        .unwrap();
+        let led = Scenario::from_spec(&json!({"base": "random", "duration_s": 1200.0,
+            "random_targets": {"count": [3, 3], "depth_m": [20.0, 150.0],
+                               "pitch_lead_s": [30.0, 90.0]}}))
+        .unwrap();
+        let p = plain.realise(&mut ChaCha8Rng::seed_from_u64(5));
+        let l = led.realise(&mut ChaCha8Rng::seed_from_u64(5));
+        assert_eq!(p.schedule.len(), 3);
+        assert_eq!(l.schedule.len(), 5);
+        for k in 1..3 {
+            let (before, change) = (&l.schedule[2 * k - 1], &l.schedule[2 * k]);
+            assert_eq!(change, &p.schedule[k]);
+            let lead = change.t_s - before.t_s;
+            assert!((30.0..=90.0).contains(&lead), "lead {lead}");
+            assert_eq!(before.depth_m, p.schedule[k - 1].depth_m);
+            assert_eq!(before.pitch_rad, change.pitch_rad);
+        }
+        // without the field no lead is drawn: the worlds (and what follows in the stream) are
+        // those of 0.2.0's scenario
+        assert!(!serde_json::to_string(&plain)
+            .unwrap()
+            .contains("pitch_lead_s"));
+        let e = Scenario::from_spec(&json!({"base": "random",
+            "random_targets": {"pitch_lead_s": [-1.0, 5.0]}}))
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("pitch_lead_s"), "{e}");
     }
 
     #[test]

@@ -20,6 +20,7 @@ the best, and the ratio old / new of the best times.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import subprocess
@@ -46,8 +47,28 @@ def prepare_old(tree: Path, commit: str, build: bool) -> None:
         run(["bash", "scripts/dev-build.sh"], tree, env)
 
 
-def time_main_job(tree: Path, python: str) -> float:
-    """Seconds of `glider-gym` (no arguments: the main job) from a fresh process, fresh --out."""
+def count_substeps(out: Path, physics_dt: float) -> int:
+    """Physics substeps the main job simulated: every recorded episode's simulated time / dt."""
+    total = 0.0
+    for path in (out / "episodes").glob("*/*.jsonl"):
+        for line in path.read_text().splitlines():
+            if line.strip():
+                total += json.loads(line)["sim_time_s"] / physics_dt
+    return round(total)
+
+
+def rk4_floor(substeps: int) -> dict:
+    """The same number of bare RK4 substeps (no controller, metrics or Python) on all cores:
+    crates/glider-env/examples/rk4_floor.rs, built with the release profile."""
+    out = subprocess.run(["cargo", "run", "--release", "-q", "-p", "glider-env", "--example",
+                          "rk4_floor", "--", str(substeps)], cwd=REPO, check=True,
+                         capture_output=True, text=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def time_main_job(tree: Path, python: str, substeps: list[int] | None = None) -> float:
+    """Seconds of `glider-gym` (no arguments: the main job) from a fresh process, fresh --out.
+    With `substeps`, appends the number of physics substeps the run simulated."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(tree / "python")
     env["MPLBACKEND"] = "Agg"
@@ -59,6 +80,11 @@ def time_main_job(tree: Path, python: str) -> float:
         elapsed = time.perf_counter() - start
         if not (out / "leaderboard.json").exists() or not (out / "depth_traces.png").exists():
             raise RuntimeError(f"{tree}: the main job did not write its leaderboard and plots")
+        if substeps is not None:
+            board = json.loads((out / "leaderboard.json").read_text())
+            suite_file = tree / "python" / "glider_gym" / "suites" / f"{board['suite']['name']}.json"
+            dt = float(json.loads(suite_file.read_text())["env"]["physics_dt"])
+            substeps.append(count_substeps(out, dt))
     return elapsed
 
 
@@ -79,11 +105,18 @@ def main(argv: list[str] | None = None) -> int:
         env = {k: v for k, v in os.environ.items() if not k.startswith("CARGO_PROFILE_")}
         run(["bash", "scripts/dev-build.sh"], REPO, env)
     times: dict[str, list[float]] = {"old": [], "new": []}
+    substeps: list[int] = []
+    floors: list[float] = []
     for r in range(args.rounds):
         for name, tree in (("old", old), ("new", REPO)):
-            t = time_main_job(tree, args.python)
+            t = time_main_job(tree, args.python, substeps if name == "new" else None)
             times[name].append(t)
             print(f"round {r + 1}: {name:3s} {t:6.1f} s", flush=True)
+        floor = rk4_floor(substeps[-1])
+        floors.append(floor["wall_s_all_threads"])
+        print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({substeps[-1]:,} bare RK4 substeps on "
+              f"{floor['threads']} threads, {floor['ns_per_substep_1_thread']:.0f} ns each on "
+              "one)", flush=True)
     best_old, best_new = min(times["old"]), min(times["new"])
     cpus = os.cpu_count()
     print(f"\n`glider-gym` main job, best of {args.rounds} rounds, {cpus} CPUs, "
@@ -92,8 +125,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| {args.old_commit} (0.1.0) | {best_old:.1f} | "
           f"{', '.join(f'{t:.1f}' for t in times['old'])} |")
     print(f"| this checkout | {best_new:.1f} | {', '.join(f'{t:.1f}' for t in times['new'])} |")
+    print(f"| floor: the new job's {substeps[-1]:,} physics substeps as bare RK4 (no controller, "
+          f"metrics, Python) | {min(floors):.1f} | {', '.join(f'{t:.1f}' for t in floors)} |")
     print(f"\nspeed-up old / new: {best_old / best_new:.2f}x (target >= 3x; new < 20 s on 2 "
           "cores)")
+    print(f"the most any implementation of this suite could reach, old / floor: "
+          f"{best_old / min(floors):.2f}x")
     return 0
 
 

@@ -4,9 +4,10 @@
 For each ALGO with a trained `baselines/models/ALGO.zip` (and its `ALGO.record.json`, written
 by baselines/train.py):
 
-1. evaluates its deterministic policy and FLADRC on the same worlds (`random`, seeds
-   2_000_000..2_000_019: never used in training, which stays below 1_000_000) and stores the
-   IAE comparison in the record under "evaluation";
+1. evaluates its deterministic policy and FLADRC on the same worlds (the `random` dive, seeds
+   4_000_000..4_000_019: never used in training, which stays below 1_000_000, nor by the
+   leaderboard or the learning curves) and stores the IAE and cost comparison in the record
+   under "evaluation";
 2. exports the policy to `baselines/models/ALGO.json` (glider_gym.export.export_model);
 3. evaluates the exported file as a leaderboard entry on the default suite (the same
    records, the same code path as `glider-gym leaderboard`: glider_gym.leaderboard) and stores
@@ -49,12 +50,13 @@ def main(argv: list[str] | None = None) -> int:
         rec_path = models / f"{algo}.record.json"
         record = json.loads(rec_path.read_text())
         policy = load_policy(zip_path, algo)
-        ev = evaluate_vs_fladrc(policy, EVAL_SEEDS, policy.env_kwargs)
+        dive = {**policy.env_kwargs, "scenario": "random"}  # trained on "train-yo"
+        ev = evaluate_vs_fladrc(policy, EVAL_SEEDS, dive)
         record["evaluation"] = ev
         rec_path.write_text(json.dumps(record, indent=2) + "\n")
         out = export_model(zip_path, models / f"{algo}.json", algo=algo, record=record)
         exported = load_policy(out)
-        ev2 = evaluate_vs_fladrc(exported, EVAL_SEEDS, exported.env_kwargs)
+        ev2 = evaluate_vs_fladrc(exported, EVAL_SEEDS, {**exported.env_kwargs, "scenario": "random"})
         assert ev2["failures"] == ev["failures"], (ev, ev2)
         board = lb.evaluate_entry(str(out), DEFAULT_SUITE, progress=False)
         row = board["entries"][lb.resolve_entry(str(out)).name]

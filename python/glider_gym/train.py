@@ -466,9 +466,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
 
 
 
-#: Evaluation seeds for the baselines' records (never used in training, which stays below
-#: TRAIN_SEED_LIMIT; distinct from the leaderboard's held-out range too).
-EVAL_SEEDS = range(2_000_000, 2_000_020)
+#: Evaluation seeds for the baselines' records: never used in training (below
+#: TRAIN_SEED_LIMIT), and disjoint from every leaderboard seed (1_000_000.., 2_000_000..) and
+#: from the learning curves' validation seeds (3_000_000..).
+EVAL_SEEDS = range(4_000_000, 4_000_020)
 
 
 def evaluate_vs_fladrc(policy: Any, seeds: Any = EVAL_SEEDS,

@@ -540,3 +540,23 @@ def test_score_d_better_hold_error_at_equal_energy_ranks_above():
     e_bad = bad[0]["metrics"]["total"].get("energy_j", bad[0]["metrics"]["total"]["pumped_kg"])
     assert e_bad == pytest.approx(e_good, rel=0.1)
     assert j_good < j_bad
+
+
+def test_shipped_baselines_fail_at_most_5_percent_of_any_standard_v1_track():
+    """Issue 10's bar for the shipped RL rows, on the whole default suite (native, 303 episodes
+    per model), and their published records agree with the re-run."""
+    from glider_gym.export import baseline_models
+
+    suite = load_suite("standard-v1")
+    models = baseline_models()
+    assert set(models) == {"ppo", "sac", "td3"}
+    for name, path in models.items():
+        entry = lb.resolve_entry(name)
+        published = json.loads(Path(path).with_suffix("").with_suffix(".record.json")
+                               .read_text())["leaderboard"]
+        assert published["suite"] == "standard-v1"
+        for track in suite.tracks:
+            recs = lb.run_chunk(entry, track, (0, len(track.seeds)))
+            failed = sum(r["terminated"] for r in recs)
+            assert failed <= 0.05 * len(recs), (name, track.name, failed)
+            assert failed == published["tracks"][track.name]["failures"], (name, track.name)

@@ -26,6 +26,17 @@ def _f(x: object, nd: int = 2) -> str:
     return f"{float(x):.{nd}f}"  # type: ignore[arg-type]
 
 
+def _board(rec: dict) -> str:
+    """The final model's standard-v1 row (`collect_runs.py` stores it in the record)."""
+    b = rec.get("leaderboard")
+    if not b:
+        return "–"
+    dive = b["tracks"]["random-dive"]
+    failed = sum(t["failures"] for t in b["tracks"].values())
+    episodes = sum(t["episodes"] for t in b["tracks"].values())
+    return f"**{b['score']:.2f}**, {dive['pump_energy_ratio']:.2f}×, {failed}/{episodes}"
+
+
 def main() -> int:
     records = sorted((HERE / "runs").glob("*.record.json"))
     by_algo: dict[str, list[tuple[dict, list[dict]]]] = {}
@@ -34,8 +45,9 @@ def main() -> int:
         stem = path.name.removesuffix(".record.json")
         rows = read_curve(HERE / "curves" / f"{stem}.csv")
         by_algo.setdefault(rec["algo"], []).append((rec, rows))
-    print("| algo | seed | steps | wall | time to beat FLADRC | best score (at step) | "
-          "final score | final pump energy, J (FLADRC) | final failures | load avg |")
+    print("| algo | seed | steps | wall | time to beat FLADRC | best validation score (at step) | "
+          "final validation score | final pump energy, J (FLADRC) | final model on standard-v1: "
+          "score, random-dive pump energy / FLADRC's, failed | load avg |")
     print("|---|---|---|---|---|---|---|---|---|---|")
     for algo, runs in by_algo.items():
         for rec, rows in runs:
@@ -50,12 +62,15 @@ def main() -> int:
                   f"{rec['wall_time_s']:.0f} s | {beat_text} | {_f(best['score'])} "
                   f"({best['timesteps'] / 1e3:.0f} k) | {_f(final['score'])} | "
                   f"{_f(final['pump_energy_j'], 0)} ({_f(final['reference_pump_energy_j'], 0)}) "
-                  f"| {final['failures']}/{final['episodes']} | {load} |")
+                  f"| {_board(rec)} | {load} |")
         finals = [rec["learning_curve"]["final"]["score"] for rec, _ in runs]
+        boards = [rec["leaderboard"]["score"] for rec, _ in runs if rec.get("leaderboard")]
         if len(finals) > 1:
+            spread = (f"**{min(boards):.2f}–{max(boards):.2f}** (median "
+                      f"{statistics.median(boards):.2f})" if boards else "")
             print(f"| {algo.upper()} | spread over {len(finals)} seeds | | | | | "
                   f"{min(finals):.2f}–{max(finals):.2f} (median "
-                  f"{statistics.median(finals):.2f}) | | | |")
+                  f"{statistics.median(finals):.2f}) | | {spread} | |")
         csvs = [HERE / "curves" / f"{p.name.removesuffix('.record.json')}.csv" for p in records
                 if json.loads(p.read_text())["algo"] == algo]
         png = plot_curves(csvs, HERE / "curves" / f"{algo}.png")

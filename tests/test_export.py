@@ -262,7 +262,32 @@ def test_training_episodes_use_training_seeds():
     assert seen <= set(seeds_env.episode_seeds)
 
 
+def test_training_scenario_climbs_and_turns_the_pitch_before_each_change():
+    """The baselines' training worlds hold what the suite's fixed tracks ask of a policy (the
+    sawtooth's ascents and its pitch turns before each change of target), on training seeds."""
+    import gymnasium as gym
+
+    from glider_gym.hparams import TRAIN_SCENARIO
+
+    env = gym.make("GliderDepth-v0", scenario=TRAIN_SCENARIO)
+    climbs = leads = 0
+    for seed in range(20):
+        env.reset(seed=seed)
+        schedule = env.unwrapped.scenario["schedule"]
+        changes = sum(a["depth_m"] != b["depth_m"] for a, b in zip(schedule, schedule[1:]))
+        assert 1 <= changes <= 3  # 2-4 targets
+        for a, b in zip(schedule, schedule[1:]):
+            climbs += b["depth_m"] < a["depth_m"]
+            if b["depth_m"] == a["depth_m"] and b["pitch_rad"] != a["pitch_rad"]:
+                leads += 1
+                assert 0.0 <= b["t_s"] - a["t_s"]
+    assert climbs >= 10 and leads >= 20
+    env.close()
+
+
 def test_hparams_files(tmp_path):
+    from glider_gym.hparams import TRAIN_SCENARIO
+
     for algo in gtrain.ALGOS:
         hp = gtrain.load_hparams(algo, REPO / "baselines" / "hparams" / f"{algo}.json")
         # the built-in defaults are the committed baselines' hyperparameters
@@ -271,7 +296,8 @@ def test_hparams_files(tmp_path):
         assert rec["env_kwargs"] == hp["env_kwargs"]
         assert rec["obs_scale"] == {k: v for k, v in hp["obs_scale"].items() if k in rec["obs_scale"]}
         assert rec["hparams"]["model_kwargs"] == hp["model_kwargs"]
-        assert hp["env_kwargs"]["control_dt"] > 0 and hp["env_kwargs"]["scenario"] == "random"
+        assert hp["env_kwargs"]["control_dt"] > 0
+        assert hp["env_kwargs"]["scenario"] == TRAIN_SCENARIO
         assert 0 <= hp["seed"] < gtrain.TRAIN_SEED_LIMIT
     bad = tmp_path / "bad.json"
     bad.write_text('{"algo": "sac"}')

@@ -25,6 +25,26 @@ DEFAULT_ENV_KWARGS: dict[str, Any] = {
     "observe_velocities": False,
 }
 
+#: The scenario the committed baselines are trained on ("train-yo"): yos of 2-4 random targets
+#: in [20, 150] m over 1200 s, the pitch turning up to 90 s before each change of target (as
+#: in the sawtooth), 0-4 disturbance bursts of up to 0.25 kg anywhere in the episode,
+#: hydrodynamic factors in [0.9, 1.1] and 0.01 m depth noise. On `"random"` (one dive from the
+#: surface per episode) a policy never learns to climb to a target or to hold through a turn
+#: of the pitch, and fails the sawtooth (baselines/README.md, "Training scenario").
+TRAIN_SCENARIO: dict[str, Any] = {
+    "base": "random",
+    "name": "train-yo",
+    "duration_s": 1200.0,
+    "random_targets": {"count": [2, 4], "depth_m": [20.0, 150.0], "min_change_m": 10.0,
+                       "pitch_lead_s": [0.0, 90.0]},
+    "disturbance": {"bursts": [],
+                    "random": {"count": [0, 4], "amplitude_kg": [0.05, 0.25],
+                               "omega_rad_s": [0.05, 0.3], "phase_rad": [0.0, 6.283185307179586],
+                               "onset_s": [50.0, 1150.0], "duration_s": [10.0, 60.0]}},
+    "uncertainty": {"hydro_delta": 0.1},
+    "depth_noise_std_m": 0.01,
+}
+
 #: Fixed input scaling of the policy network, by observation name (`obs_scale` in the
 #: hyperparameters overrides these name by name).
 DEFAULT_OBS_SCALE: dict[str, float] = {
@@ -41,17 +61,21 @@ DEFAULT_OBS_SCALE: dict[str, float] = {
 }
 
 #: Built-in hyperparameters: those of the committed baselines (baselines/hparams/*.json,
-#: tests/test_export.py checks they agree). PPO: the standard-v1 task (control_dt 1 s, the
-#: default reward, return = -J); PPO from the search in baselines/hparams/search, SAC and
-#: TD3 with the PPO winner's input and reward scaling (not searched).
+#: tests/test_export.py checks they agree): the standard-v1 task (control_dt 1 s, the default
+#: reward, return = -J) on `TRAIN_SCENARIO`, from the search in baselines/hparams/search:
+#: PPO's input scale (round 1), the training scenario ("random" vs "train-yo", round 2), PPO's
+#: learning rate and batch (3e-4, 256 x 8 vs 1e-4, 512 x 8: round 3, three seeds each); SAC
+#: with the PPO winner's input and reward scaling; TD3 with the depth error x0.1 and learning
+#: rate 3e-4 (round 3; neither TD3 setting learns, baselines/README.md). `seed` is the run seed of the shipped
+#: model: of the three training seeds, the one with the best final validation score.
 DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
-         "seed": 0,
+         "seed": 2,
          "num_envs": 8,
          "reward_scale": 0.1,
          "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "tanh", "log_std_init": -1.0},
-         "model_kwargs": {"learning_rate": 0.0003,
-                          "n_steps": 256,
-                          "batch_size": 256,
+         "model_kwargs": {"learning_rate": 0.0001,
+                          "n_steps": 512,
+                          "batch_size": 512,
                           "n_epochs": 10,
                           "gamma": 0.99,
                           "gae_lambda": 0.95,
@@ -59,13 +83,13 @@ DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
                           "ent_coef": 0.0,
                           "vf_coef": 0.5,
                           "max_grad_norm": 0.5},
-         "env_kwargs": {"scenario": "random",
+         "env_kwargs": {"scenario": TRAIN_SCENARIO,
                         "control_dt": 1.0,
                         "action_mode": "buoyancy",
                         "observe_velocities": False},
          "obs_scale": {"depth_error_m": 1.0}},
  "sac": {"timesteps": 1000000,
-         "seed": 0,
+         "seed": 1,
          "num_envs": 4,
          "reward_scale": 0.1,
          "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "relu"},
@@ -78,18 +102,18 @@ DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
                           "train_freq": 1,
                           "gradient_steps": 1,
                           "ent_coef": "auto"},
-         "env_kwargs": {"scenario": "random",
+         "env_kwargs": {"scenario": TRAIN_SCENARIO,
                         "control_dt": 1.0,
                         "action_mode": "buoyancy",
                         "observe_velocities": False},
          "obs_scale": {"depth_error_m": 1.0}},
  "td3": {"timesteps": 1000000,
-         "seed": 0,
+         "seed": 1,
          "num_envs": 4,
          "reward_scale": 0.1,
          "action_noise_std": 0.1,
          "policy_kwargs": {"net_arch": [64, 64], "activation_fn": "relu"},
-         "model_kwargs": {"learning_rate": 0.001,
+         "model_kwargs": {"learning_rate": 0.0003,
                           "buffer_size": 300000,
                           "learning_starts": 2000,
                           "batch_size": 256,
@@ -98,11 +122,11 @@ DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
                           "train_freq": 1,
                           "gradient_steps": 1,
                           "policy_delay": 2},
-         "env_kwargs": {"scenario": "random",
+         "env_kwargs": {"scenario": TRAIN_SCENARIO,
                         "control_dt": 1.0,
                         "action_mode": "buoyancy",
                         "observe_velocities": False},
-         "obs_scale": {"depth_error_m": 1.0}}}
+         "obs_scale": {"depth_error_m": 0.1}}}
 
 
 # --------------------------------------------------------------------------- hyperparameters

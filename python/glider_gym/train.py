@@ -16,11 +16,12 @@ What a run does:
 - The environment is `glider_gym.sb3.GliderVecEnv(num_envs, **env_kwargs)` (the native Rust
   vector env) wrapped in `VecMonitor`. `env_kwargs` start from `DEFAULT_ENV_KWARGS`
   (`{"scenario": "random", "control_dt": 1.0, "action_mode": "buoyancy",
-  "observe_velocities": False}`), updated by the hyperparameters: the built-in ones (those of
-  the committed baselines) use `control_dt` 0.2 s and `reward={"termination_penalty": 1000}`
-  (PPO: `{"termination_penalty": 10000, "depth_scale_m": 1}`; baselines/README.md explains
-  why). They are saved with the model, because the policy only makes sense in the env it was
-  trained in.
+  "observe_velocities": False}`: standard-v1's options and the default reward, return = -J),
+  updated by the hyperparameters: the built-in ones (those of the committed baselines) train
+  on `glider_gym.hparams.TRAIN_SCENARIO` ("train-yo": yos of 2-4 random targets with the
+  pitch turning before each change, bursts, model uncertainty and depth noise;
+  baselines/README.md explains why). They are saved with the model, because the policy only
+  makes sense in the env it was trained in (the leaderboard runs it on its own tracks).
 - **Training seeds.** Every training episode is reset with an explicit seed drawn from
   `[0, TRAIN_SEED_LIMIT)` = `[0, 1_000_000)` by a generator seeded with the run's `--seed`
   (which must itself be below the limit). The leaderboard's held-out track uses seeds

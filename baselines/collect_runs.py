@@ -4,7 +4,7 @@
 Each DIR is the `--out` of one `glider-gym train ... --eval-every N` run (ALGO.record.json,
 ALGO.curve.csv, ALGO.json: the export of the final model). For each, this scores the final
 model on the default suite (standard-v1, all 303 episodes, the leaderboard's own code:
-`glider_gym.leaderboard.evaluate_entry`), stores the row in the record under "leaderboard"
+`publish.leaderboard_row`), stores the row in the record under "leaderboard"
 (score, per-track cost ratio, pump energy, failures), and writes the record to
 `runs/ALGO-sSEED.record.json` and the curve to `curves/ALGO-sSEED.csv` (with `--search NAME`:
 `runs/search/NAME-sSEED.record.json` and `curves/search/NAME-sSEED.csv`). Then
@@ -19,25 +19,9 @@ import shutil
 import sys
 from pathlib import Path
 
-from glider_gym import leaderboard as lb
-from glider_gym.suites import DEFAULT_SUITE
+from publish import leaderboard_row  # baselines/publish.py, beside this script
 
 HERE = Path(__file__).resolve().parent
-
-
-def leaderboard_row(export: Path) -> dict:
-    board = lb.evaluate_entry(str(export), DEFAULT_SUITE, progress=False)
-    row = board["entries"][lb.resolve_entry(str(export)).name]
-    tracks = {}
-    for name, tr in row["tracks"].items():
-        pump = tr["metrics"]["pump_energy_j"]
-        tracks[name] = {"cost_ratio": tr["derived"]["cost_j"]["ratio_to_reference"],
-                        "pump_energy_j": pump["mean"],
-                        "pump_energy_ratio": pump["ratio_to_reference"],
-                        "failures": tr["failures"], "episodes": tr["episodes"]}
-    return {"suite": board["suite"]["name"], "suite_id": board["suite"]["suite_id"],
-            "model": "final (the run's last policy, ALGO.json)", "score": row["score"],
-            "tracks": tracks}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,9 +48,9 @@ def main(argv: list[str] | None = None) -> int:
         curves.mkdir(parents=True, exist_ok=True)
         (runs / f"{stem}.record.json").write_text(json.dumps(rec, indent=2) + "\n")
         shutil.copyfile(curve, curves / f"{stem}.csv")
-        lbr = rec["leaderboard"]
-        print(f"{stem}: standard-v1 score {lbr['score']:.3f}, failures "
-              f"{sum(t['failures'] for t in lbr['tracks'].values())}/303")
+        tracks = rec["leaderboard"]["tracks"].values()
+        print(f"{stem}: {rec['leaderboard']['suite']} score {rec['leaderboard']['score']:.3f}, "
+              f"failures {sum(t['failures'] for t in tracks)}/{sum(t['episodes'] for t in tracks)}")
     return 0
 
 

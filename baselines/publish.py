@@ -35,6 +35,28 @@ from glider_gym.train import ALGOS, EVAL_SEEDS, evaluate_vs_fladrc
 HERE = Path(__file__).resolve().parent
 
 
+def leaderboard_row(export: Path) -> dict:
+    """The exported policy's row on the default suite (all its episodes, the leaderboard's own
+    code): score, and per track the cost ratio to the reference, the mean pump energy and its
+    ratio, failures and episodes."""
+    board = lb.evaluate_entry(str(export), DEFAULT_SUITE, progress=False)
+    row = board["entries"][lb.resolve_entry(str(export)).name]
+    tracks = {}
+    for name, tr in row["tracks"].items():
+        pump = tr["metrics"]["pump_energy_j"]
+        tracks[name] = {"cost_ratio": tr["derived"]["cost_j"]["ratio_to_reference"],
+                        "pump_energy_j": pump["mean"],
+                        "pump_energy_ratio": pump["ratio_to_reference"],
+                        "failures": tr["failures"], "episodes": tr["episodes"]}
+    return {"suite": board["suite"]["name"], "suite_id": board["suite"]["suite_id"],
+            "score": row["score"], "tracks": tracks}
+
+
+def random_dive(env_kwargs: dict) -> dict:
+    """The policy's env on the `random` dive (the baselines train on "train-yo")."""
+    return {**env_kwargs, "scenario": "random"}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("algos", nargs="*", default=list(ALGOS), metavar="ALGO")
@@ -50,30 +72,21 @@ def main(argv: list[str] | None = None) -> int:
         rec_path = models / f"{algo}.record.json"
         record = json.loads(rec_path.read_text())
         policy = load_policy(zip_path, algo)
-        dive = {**policy.env_kwargs, "scenario": "random"}  # trained on "train-yo"
-        ev = evaluate_vs_fladrc(policy, EVAL_SEEDS, dive)
+        ev = evaluate_vs_fladrc(policy, EVAL_SEEDS, random_dive(policy.env_kwargs))
         record["evaluation"] = ev
         rec_path.write_text(json.dumps(record, indent=2) + "\n")
         out = export_model(zip_path, models / f"{algo}.json", algo=algo, record=record)
         exported = load_policy(out)
-        ev2 = evaluate_vs_fladrc(exported, EVAL_SEEDS, {**exported.env_kwargs, "scenario": "random"})
+        ev2 = evaluate_vs_fladrc(exported, EVAL_SEEDS, random_dive(exported.env_kwargs))
         assert ev2["failures"] == ev["failures"], (ev, ev2)
-        board = lb.evaluate_entry(str(out), DEFAULT_SUITE, progress=False)
-        row = board["entries"][lb.resolve_entry(str(out)).name]
-        record["leaderboard"] = {
-            "suite": board["suite"]["name"], "suite_id": board["suite"]["suite_id"],
-            "score": row["score"],
-            "tracks": {t: {"cost_ratio": tr["derived"]["cost_j"]["ratio_to_reference"],
-                           "failures": tr["failures"], "episodes": tr["episodes"]}
-                       for t, tr in row["tracks"].items()},
-        }
+        record["leaderboard"] = row = leaderboard_row(out)
         rec_path.write_text(json.dumps(record, indent=2) + "\n")
         shutil.copyfile(out, package / f"{algo}.json")
         shutil.copyfile(rec_path, package / f"{algo}.record.json")
         print(f"{algo}: IAE {ev['mean_iae']:.0f} vs FLADRC {ev['fladrc_mean_iae']:.0f} "
               f"(ratio {ev['ratio_of_means']:.3f}, geomean {ev['geomean_ratio']:.3f}), "
               f"failures {ev['failures']}/{ev['episodes']}; exported IAE {ev2['mean_iae']:.0f}; "
-              f"{board['suite']['name']} score {row['score']:.3f}")
+              f"{row['suite']} score {row['score']:.3f}")
     return 0
 
 

@@ -66,8 +66,9 @@ DEFAULT_OBS_SCALE: dict[str, float] = {
 #: PPO's input scale (round 1), the training scenario ("random" vs "train-yo", round 2), PPO's
 #: learning rate and batch (3e-4, 256 x 8 vs 1e-4, 512 x 8: round 3, three seeds each); SAC
 #: with the PPO winner's input and reward scaling; TD3 with the depth error x0.1 and learning
-#: rate 3e-4 (round 3; neither TD3 setting learns, baselines/README.md). `seed` is the run seed of the shipped
-#: model: of the three training seeds, the one with the best final validation score.
+#: rate 3e-4 (round 3; neither TD3 setting learns, baselines/README.md). `seed` is the run
+#: seed of the shipped model: of the three training seeds, the one with the best final
+#: validation score.
 DEFAULT_HPARAMS: dict[str, dict[str, Any]] = {"ppo": {"timesteps": 3000000,
          "seed": 2,
          "num_envs": 8,

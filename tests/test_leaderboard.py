@@ -28,6 +28,16 @@ def test_mean_ci_matches_a_hand_computed_t_interval():
     assert (s["n"], s["n_defined"], s["defined_fraction"]) == (5, 5, 1.0)
 
 
+def test_t_quantile_is_scipy_stats_t_ppf():
+    from scipy.stats import t
+
+    from glider_gym.stats import t_quantile
+
+    for df in (1, 2, 4, 9, 99, 299):
+        for c in (0.9, 0.95, 0.99):
+            assert t_quantile(df, c) == float(t.ppf(0.5 + c / 2.0, df)), (df, c)
+
+
 def test_mean_ci_with_undefined_values():
     s = mean_ci([1.0, None, 3.0, None])
     assert (s["mean"], s["n"], s["n_defined"], s["defined_fraction"]) == (2.0, 4, 2, 0.5)

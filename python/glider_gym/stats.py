@@ -3,17 +3,21 @@
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from typing import Any, Sequence
 
 #: Two-sided confidence level of every interval in the leaderboard.
 CONFIDENCE = 0.95
 
 
+@lru_cache(maxsize=64)
 def t_quantile(df: int, confidence: float = CONFIDENCE) -> float:
-    """The two-sided Student-t quantile t_{(1+c)/2, df}."""
-    from scipy.stats import t
+    """The two-sided Student-t quantile t_{(1+c)/2, df}: `scipy.special.stdtrit`, the function
+    `scipy.stats.t.ppf` evaluates (the same numbers; `scipy.special` imports in about half the
+    time of `scipy.stats`)."""
+    from scipy.special import stdtrit
 
-    return float(t.ppf(0.5 + confidence / 2.0, df))
+    return float(stdtrit(df, 0.5 + confidence / 2.0))
 
 
 def mean_ci(values: Sequence[float | None], confidence: float = CONFIDENCE) -> dict[str, Any]:

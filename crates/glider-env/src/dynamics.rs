@@ -90,18 +90,33 @@ impl<D: Fn(f64) -> f64> Glider<'_, D> {
     /// step instead of four. Larger δ falls back to sin_cos.
     #[inline(always)]
     pub fn rk4_step(&self, t: f64, y: &mut State, h: f64) {
+        let (s0, c0) = y[THETA].sin_cos();
+        self.rk4_step_trig(t, y, h, s0, c0);
+    }
+
+    /// [`Self::rk4_step`] given `(s0, c0) = y[THETA].sin_cos()` (a caller that already has
+    /// them, e.g. from the observation of the same state, saves that call; the result is the
+    /// same bit for bit).
+    #[inline(always)]
+    pub fn rk4_step_trig(&self, t: f64, y: &mut State, h: f64, s0: f64, c0: f64) {
         match (self.drag, self.surface.is_some()) {
-            (Drag::Paper, false) => self.rk4_model::<false, false>(t, y, h),
-            (Drag::Paper, true) => self.rk4_model::<false, true>(t, y, h),
-            (Drag::Signed, false) => self.rk4_model::<true, false>(t, y, h),
-            (Drag::Signed, true) => self.rk4_model::<true, true>(t, y, h),
+            (Drag::Paper, false) => self.rk4_model::<false, false>(t, y, h, s0, c0),
+            (Drag::Paper, true) => self.rk4_model::<false, true>(t, y, h, s0, c0),
+            (Drag::Signed, false) => self.rk4_model::<true, false>(t, y, h, s0, c0),
+            (Drag::Signed, true) => self.rk4_model::<true, true>(t, y, h, s0, c0),
         }
     }
 
     #[inline(always)]
-    fn rk4_model<const SIGNED: bool, const FLOAT: bool>(&self, t: f64, y: &mut State, h: f64) {
+    fn rk4_model<const SIGNED: bool, const FLOAT: bool>(
+        &self,
+        t: f64,
+        y: &mut State,
+        h: f64,
+        s0: f64,
+        c0: f64,
+    ) {
         let theta = y[THETA];
-        let (s0, c0) = theta.sin_cos();
         let sc = |th: f64| -> (f64, f64) {
             let d = th - theta;
             if d.abs() <= 1e-3 {

@@ -203,7 +203,11 @@ pub struct GliderEnv {
     noise_dist: Option<NormalSpec>,
     status: Status,
     obs: Vec<f64>,
-    last_disturbance: f64,
+    /// (θ, sin θ, cos θ) of the last observed state: the next RK4 step starts from the same θ
+    /// and reuses them (one `sin_cos` per substep fewer when every substep is observed, as in
+    /// the reference controllers' runs). Not serialised: a restored env recomputes them.
+    #[serde(skip, default = "no_trig")]
+    trig: [f64; 3],
     /// Control metrics, accumulated every substep when enabled.
     metrics: Option<EpisodeAcc>,
     termination_time: Option<f64>,
@@ -259,7 +263,7 @@ impl GliderEnv {
             noise_dist: None,
             status: Status::NotReset,
             obs: vec![0.0; obs_dim],
-            last_disturbance: 0.0,
+            trig: no_trig(),
             metrics: None,
             termination_time: None,
             cost: CostAcc::new(cfg.reward.cost_weights()),
@@ -339,7 +343,6 @@ impl GliderEnv {
         self.noise_dist = (s.depth_noise_std_m > 0.0).then_some(NormalSpec {
             std: s.depth_noise_std_m,
         });
-        self.last_disturbance = s.disturbance_at(0.0);
         self.status = Status::Running;
         self.termination_time = None;
         self.episode_return = 0.0;
@@ -523,7 +526,6 @@ impl GliderEnv {
         }
         self.steps += 1;
         let t = self.time();
-        self.last_disturbance = self.world.scenario.disturbance_at(t);
         self.write_obs();
         let (target, _) = self.target();
         let abs_err = (target - self.state[Z]).abs();
@@ -598,6 +600,12 @@ impl GliderEnv {
         let du2 = self.u2.update(u2_cmd);
         let (dp, dm) = (du1.abs(), du2.abs());
         let prev = self.state;
+        let theta = self.state[THETA];
+        let (s0, c0) = if self.trig[0].to_bits() == theta.to_bits() {
+            (self.trig[1], self.trig[2])
+        } else {
+            theta.sin_cos()
+        };
         let scenario = &self.world.scenario;
         let (params, u1, u2) = (&self.world.params, self.u1.value, self.u2.value);
         let (drag, surface) = (self.cfg.model.drag, self.cfg.model.floating_surface());
@@ -612,7 +620,7 @@ impl GliderEnv {
                 drag,
                 surface,
             };
-            f.rk4_step(t, &mut self.state, dt);
+            f.rk4_step_trig(t, &mut self.state, dt, s0, c0);
         } else {
             let f = Glider {
                 params,
@@ -622,7 +630,7 @@ impl GliderEnv {
                 drag,
                 surface,
             };
-            f.rk4_step(t, &mut self.state, dt);
+            f.rk4_step_trig(t, &mut self.state, dt, s0, c0);
         }
         self.n += 1;
         let term = self.check_envelope();
@@ -690,6 +698,8 @@ impl GliderEnv {
 
     fn write_obs(&mut self) {
         let y = self.state;
+        let (s, c) = y[THETA].sin_cos();
+        self.trig = [y[THETA], s, c];
         let depth = match self.noise_dist {
             Some(n) => y[Z] + Normal::new(0.0, n.std).map_or(0.0, |d| d.sample(&mut self.noise)),
             None => y[Z],
@@ -699,7 +709,7 @@ impl GliderEnv {
             depth,
             target,
             target - depth,
-            vertical_speed(&y),
+            y[W] * c - y[U] * s,
             y[THETA],
             y[Q],
             self.u1.value,
@@ -715,18 +725,25 @@ impl GliderEnv {
     /// Facts about the last step, for `info`.
     pub fn info(&self) -> StepInfo {
         let (target, pitch) = self.target();
+        let t = self.time();
         StepInfo {
-            t: self.time(),
+            t,
             state: self.state,
             u1: self.u1.value,
             u2: self.u2.value,
-            disturbance: self.last_disturbance,
+            disturbance: self.world.scenario.disturbance_at(t),
             target_depth: target,
             pitch_reference: pitch,
         }
     }
 }
 
+/// The cache value that matches no state (NaN never equals θ's bits of a finite state).
+fn no_trig() -> [f64; 3] {
+    [f64::NAN; 3]
+}
+
+/// ż = w cos θ − u sin θ (the observation writes the same expression with its own sin/cos).
 #[inline(always)]
 pub fn vertical_speed(y: &State) -> f64 {
     let (s, c) = y[THETA].sin_cos();

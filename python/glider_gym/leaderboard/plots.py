@@ -17,6 +17,10 @@ from glider_gym.suites import Suite
 BAND_M = 0.5
 #: The error plot's vertical range, ± m.
 ERROR_RANGE_M = 2.0
+#: Fixed margins (inches) of the one-axes figures: left (a two-line y label and its ticks),
+#: right, bottom (two-line entry names), top (the title). Fixed instead of `tight_layout`,
+#: which measures every text of the figure and cost about a third of the plotting time.
+MARGINS_IN = (1.0, 0.15, 0.7, 0.4)
 
 
 def _failed_text(records: list[dict[str, Any]]) -> str:
@@ -42,7 +46,10 @@ def write_plots(
 
     def save(fig: Any, name: str, layout: bool = True) -> None:
         if layout:
-            fig.tight_layout()
+            w, h = fig.get_size_inches()
+            left, right, bottom, top = MARGINS_IN
+            fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h,
+                                top=1 - top / h)
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=90)
         plt.close(fig)
@@ -174,7 +181,12 @@ def write_plots(
         fig.suptitle("depth of every entry over each track's first seed" if kind == "depth"
                      else "tracking error around the target over each track's first seed "
                      "(positive: above the target)", fontsize=10)
-        fig.tight_layout(rect=(0, 0.9 / (3.2 * rows + 0.9), 1, 0.97))
+        # fixed margins (see MARGINS_IN), inches: the legend and the x label at the bottom
+        # (1.0), the suptitle and the first row's titles at the top (0.8), a row's x label and
+        # the next row's title between rows (hspace: 0.4 of a panel's height)
+        height = 3.2 * rows + 0.9
+        fig.subplots_adjust(left=0.75 / (6 * cols), right=1 - 0.15 / (6 * cols),
+                            bottom=1.0 / height, top=1 - 0.8 / height, wspace=0.2, hspace=0.4)
         save(fig, "depth_traces.png" if kind == "depth" else "error_traces.png", layout=False)
     bar.close()
     return written

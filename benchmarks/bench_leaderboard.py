@@ -57,12 +57,14 @@ def count_substeps(out: Path, physics_dt: float) -> int:
     return round(total)
 
 
-def rk4_floor(substeps: int) -> dict:
+def rk4_floor(substeps: int, controllers: bool = False) -> dict:
     """The same number of bare RK4 substeps (no controller, metrics or Python) on all cores:
-    crates/glider-env/examples/rk4_floor.rs, built with the release profile."""
-    out = subprocess.run(["cargo", "run", "--release", "-q", "-p", "glider-env", "--example",
-                          "rk4_floor", "--", str(substeps)], cwd=REPO, check=True,
-                         capture_output=True, text=True).stdout
+    crates/glider-env/examples/rk4_floor.rs, built with the release profile. With
+    `controllers`, half of them also run a reference controller (PID, LADRC, FLADRC) in closed
+    loop at every substep, as the main job's three reference entries do."""
+    cmd = ["cargo", "run", "--release", "-q", "-p", "glider-env", "--example", "rk4_floor",
+           "--", str(substeps)] + (["controllers"] if controllers else [])
+    out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
 
@@ -107,6 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     times: dict[str, list[float]] = {"old": [], "new": []}
     substeps: list[int] = []
     floors: list[float] = []
+    floors_ctl: list[float] = []
     for r in range(args.rounds):
         for name, tree in (("old", old), ("new", REPO)):
             t = time_main_job(tree, args.python, substeps if name == "new" else None)
@@ -117,6 +120,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({substeps[-1]:,} bare RK4 substeps on "
               f"{floor['threads']} threads, {floor['ns_per_substep_1_thread']:.0f} ns each on "
               "one)", flush=True)
+        floor = rk4_floor(substeps[-1], controllers=True)
+        floors_ctl.append(floor["wall_s_all_threads"])
+        print(f"round {r + 1}: floor with the reference controllers {floors_ctl[-1]:6.1f} s",
+              flush=True)
     best_old, best_new = min(times["old"]), min(times["new"])
     cpus = os.cpu_count()
     print(f"\n`glider-gym` main job, best of {args.rounds} rounds, {cpus} CPUs, "
@@ -127,10 +134,18 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| this checkout | {best_new:.1f} | {', '.join(f'{t:.1f}' for t in times['new'])} |")
     print(f"| floor: the new job's {substeps[-1]:,} physics substeps as bare RK4 (no controller, "
           f"metrics, Python) | {min(floors):.1f} | {', '.join(f'{t:.1f}' for t in floors)} |")
+    print(f"| floor with the reference controllers: the same, half of it with PID, LADRC or "
+          f"FLADRC in closed loop at every substep | {min(floors_ctl):.1f} | "
+          f"{', '.join(f'{t:.1f}' for t in floors_ctl)} |")
     print(f"\nspeed-up old / new: {best_old / best_new:.2f}x (target >= 3x; new < 20 s on 2 "
           "cores)")
     print(f"the most any implementation of this suite could reach, old / floor: "
-          f"{best_old / min(floors):.2f}x")
+          f"{best_old / min(floors):.2f}x; with the reference controllers: "
+          f"{best_old / min(floors_ctl):.2f}x")
+    print(f"3x needs the new job within {best_old / 3:.1f} s: "
+          f"{best_old / 3 - min(floors_ctl):.1f} s above the floor with the controllers for "
+          "everything else (the env's actuators, autopilot, cost and metrics at every substep, "
+          "the observations, the exported policies, Python, the records, the plots)")
     return 0
 
 

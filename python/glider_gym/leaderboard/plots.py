@@ -39,6 +39,18 @@ def write_plots(
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    # Titles at a fixed height above the axes: matplotlib otherwise measures every axis's
+    # decorations at each draw to lift a title clear of them (none of these figures has any
+    # above its axes), which took a third of the drawing time.
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        return _write_plots(plt, suite, results, board, root, progress)
+
+
+def _write_plots(
+    plt: Any, suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]],
+    board: dict[str, Any], root: Path, progress: bool,
+) -> list[str]:
     from matplotlib.lines import Line2D
 
     written: list[str] = []

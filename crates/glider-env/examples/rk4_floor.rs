@@ -45,7 +45,8 @@ fn main() {
         y[1] = 50.0 + k as f64 * 1e-3;
         let n = per.min(substeps - k * per);
         // episodes 0, 1, 2 of every 6 fly a controller, 3, 4, 5 fixed inputs
-        let mut policy = (with_controllers && k % 6 < 3).then(|| policies[(k % 6) as usize].clone());
+        let mut policy =
+            (with_controllers && k % 6 < 3).then(|| policies[(k % 6) as usize].clone());
         for i in 0..n {
             let u1 = match policy.as_mut() {
                 Some(pol) => pol.act(&[y[1], 100.0]).0.clamp(-0.5, 0.5),

@@ -2,8 +2,8 @@
 //! 5 (a development tool: `cargo run --release -p glider-env --example substep_cost`).
 use glider_env::config::EnvConfig;
 use glider_env::env::GliderEnv;
-use glider_env::mlp::{run_mlp_episode, Mlp};
-use glider_env::rollout::{reference_config, run_episode, ReferencePolicy};
+use glider_env::mlp::{rollout_mlp, run_mlp_episode, Mlp};
+use glider_env::rollout::{reference_config, rollout, run_episode, ReferencePolicy};
 use serde_json::{json, Value};
 use std::time::Instant;
 
@@ -21,6 +21,11 @@ fn best(mut f: impl FnMut() -> f64) -> f64 {
 }
 
 fn main() {
+    // one thread: the rollouts' rayon work stays on this one
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build_global()
+        .unwrap();
     let seeds: Vec<u64> = (1_000_000..1_000_008).collect();
     let cfg = EnvConfig::from_json(&opts(json!("random"))).unwrap();
     let rc = reference_config(&cfg).unwrap();
@@ -35,7 +40,19 @@ fn main() {
                 .sum();
             t0.elapsed().as_secs_f64() / n as f64 * 1e9
         });
-        println!("{name:6} reference rollout: {ns:6.1} ns/substep");
+        let lanes = best(|| {
+            let p = ReferencePolicy::new(name, &Value::Null, [-0.5, 0.5]).unwrap();
+            let t0 = Instant::now();
+            let n: u64 = rollout(&cfg, &p, &seeds, 0)
+                .unwrap()
+                .iter()
+                .map(|r| r.steps)
+                .sum();
+            t0.elapsed().as_secs_f64() / n as f64 * 1e9
+        });
+        println!(
+            "{name:6} reference rollout: {ns:6.1} ns/substep one by one, {lanes:6.1} in lanes"
+        );
     }
     for m in ["ppo", "sac", "td3"] {
         let path = format!("python/glider_gym/models/{m}.json");
@@ -59,7 +76,19 @@ fn main() {
             }
             t0.elapsed().as_secs_f64() / 2e4 * 1e9
         });
-        println!("{m:6} MLP rollout:       {ns:6.1} ns/substep (act {act:.0} ns/call)");
+        let lanes = best(|| {
+            let t0 = Instant::now();
+            let n: u64 = rollout_mlp(&cfg, &mlp, &seeds)
+                .unwrap()
+                .iter()
+                .map(|r| r.steps * 100)
+                .sum();
+            t0.elapsed().as_secs_f64() / n as f64 * 1e9
+        });
+        println!(
+            "{m:6} MLP rollout:       {ns:6.1} ns/substep one by one, {lanes:6.1} in lanes \
+             (act {act:.0} ns/call)"
+        );
     }
     for metrics in [true, false] {
         let ns = best(|| {

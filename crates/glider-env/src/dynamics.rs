@@ -146,6 +146,235 @@ impl<D: Fn(f64) -> f64> Glider<'_, D> {
     }
 }
 
+/// Episodes integrated together by [`rk4_lanes`]: the native rollouts step this many episodes
+/// in lock-step so that the RK4 arithmetic runs on all of them at once (the compiler keeps the
+/// lanes in SIMD registers); each lane's numbers are those of [`Glider::rk4_step`], bit for bit.
+pub const LANES: usize = 8;
+
+/// One value per lane.
+pub type Lane = [f64; LANES];
+
+/// Eq. (5)'s parameters of [`LANES`] episodes, one array per parameter (each world has its own:
+/// model uncertainty scales the hydrodynamic coefficients per seed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LaneParams {
+    pub m_f1: Lane,
+    pub m_f3: Lane,
+    pub i_f2: Lane,
+    pub k_m: Lane,
+    pub k_m0: Lane,
+    pub k_q: Lane,
+    pub k_d0: Lane,
+    pub k_l0: Lane,
+    pub k_l: Lane,
+    pub m_p: Lane,
+    pub r_p: Lane,
+    pub r_b1: Lane,
+    pub g: Lane,
+}
+
+impl LaneParams {
+    /// Lane `l` gets `params(l)`.
+    pub fn from_fn(params: impl Fn(usize) -> GliderParams) -> Self {
+        let ps: [GliderParams; LANES] = std::array::from_fn(params);
+        let col = |f: fn(&GliderParams) -> f64| -> Lane { std::array::from_fn(|l| f(&ps[l])) };
+        LaneParams {
+            m_f1: col(|p| p.m_f1),
+            m_f3: col(|p| p.m_f3),
+            i_f2: col(|p| p.i_f2),
+            k_m: col(|p| p.k_m),
+            k_m0: col(|p| p.k_m0),
+            k_q: col(|p| p.k_q),
+            k_d0: col(|p| p.k_d0),
+            k_l0: col(|p| p.k_l0),
+            k_l: col(|p| p.k_l),
+            m_p: col(|p| p.m_p),
+            r_p: col(|p| p.r_p),
+            r_b1: col(|p| p.r_b1),
+            g: col(|p| p.g),
+        }
+    }
+}
+
+/// The inputs and state of one RK4 step of [`LANES`] episodes: per lane the state (`y[i]` is
+/// component i, in [`State`]'s order), the applied U1 and U2, the disturbance at the step's
+/// three stage times t, t + h/2 and t + h (0 where no burst is active, as the scalar step
+/// integrates those substeps), and sin θ, cos θ of the state.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LaneStep {
+    pub y: [Lane; 6],
+    pub u1: Lane,
+    pub u2: Lane,
+    pub d: [Lane; 3],
+    pub s0: Lane,
+    pub c0: Lane,
+}
+
+/// One RK4 step of size `h` of eq. (5) for every lane of `st`, in place: lane by lane the same
+/// operations in the same order as [`Glider::rk4_step`] (a test checks the bits).
+#[inline(always)]
+pub fn rk4_lanes(
+    p: &LaneParams,
+    drag: Drag,
+    surface: Option<FloatingSurface>,
+    st: &mut LaneStep,
+    h: f64,
+) {
+    match (drag, surface) {
+        (Drag::Paper, None) => rk4_lanes_model::<false, false>(p, None, st, h),
+        (Drag::Paper, Some(f)) => rk4_lanes_model::<false, true>(p, Some(f), st, h),
+        (Drag::Signed, None) => rk4_lanes_model::<true, false>(p, None, st, h),
+        (Drag::Signed, Some(f)) => rk4_lanes_model::<true, true>(p, Some(f), st, h),
+    }
+}
+
+/// [`rhs_lanes`] with the floating surface only when a lane is within its zone (below it the
+/// surface adds nothing: the same numbers, and the loop without it is cheaper).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rhs_lanes_stage<const SIGNED: bool, const FLOAT: bool>(
+    p: &LaneParams,
+    surface: Option<FloatingSurface>,
+    st: &LaneStep,
+    d: &Lane,
+    y: &[Lane; 6],
+    s: &Lane,
+    c: &Lane,
+    dy: &mut [Lane; 6],
+) {
+    let near = FLOAT
+        && surface.is_some_and(|f| {
+            let zone = f.zone_bottom_m();
+            y[Z].iter().fold(false, |any, &z| any | (z < zone))
+        });
+    if near {
+        rhs_lanes::<SIGNED, true>(p, surface, st, d, y, s, c, dy);
+    } else {
+        rhs_lanes::<SIGNED, false>(p, None, st, d, y, s, c, dy);
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn rhs_lanes<const SIGNED: bool, const FLOAT: bool>(
+    p: &LaneParams,
+    surface: Option<FloatingSurface>,
+    st: &LaneStep,
+    d: &Lane,
+    y: &[Lane; 6],
+    s: &Lane,
+    c: &Lane,
+    dy: &mut [Lane; 6],
+) {
+    for l in 0..LANES {
+        let (q, u, w) = (y[Q][l], y[U][l], y[W][l]);
+        let (s, c) = (s[l], c[l]);
+        let zdot = w * c - u * s;
+        let mut m_b = st.u1[l] + d[l];
+        if FLOAT {
+            if let Some(f) = &surface {
+                // computed in every lane and selected, so that the loop has no branch
+                let added = m_b + f.added_mass_kg(y[Z][l], zdot, p.g[l]);
+                m_b = if y[Z][l] < f.zone_bottom_m() {
+                    added
+                } else {
+                    m_b
+                };
+            }
+        }
+        let r_p1 = st.u2[l];
+        let uw = u * w;
+        let uu = u * u;
+        let ua = if SIGNED { u.abs() } else { u };
+        let u_ua = u * ua;
+        let ua_w = ua * w;
+        let g = p.g[l];
+        dy[X][l] = u * c + w * s;
+        dy[Z][l] = zdot;
+        dy[THETA][l] = q;
+        dy[Q][l] = ((p.m_f3[l] - p.m_f1[l] + p.k_m[l]) * uw
+            - m_b * p.r_b1[l] * g * c
+            - p.m_p[l] * g * (r_p1 * c + p.r_p[l] * s)
+            + p.k_m0[l] * u_ua
+            + p.k_q[l] * q * uu)
+            / p.i_f2[l];
+        dy[U][l] = (-p.k_d0[l] * u_ua + p.k_l0[l] * ua_w - m_b * g * s) / p.m_f1[l];
+        dy[W][l] = (-p.k_l0[l] * u_ua - (p.k_l[l] + p.k_d0[l]) * ua_w + m_b * g * c) / p.m_f3[l];
+    }
+}
+
+/// y + k·a, lane by lane (nalgebra's `y + k * a` for each lane).
+#[inline(always)]
+fn lanes_axpy(y: &[Lane; 6], k: &[Lane; 6], a: f64) -> [Lane; 6] {
+    let mut o = [[0.0; LANES]; 6];
+    for i in 0..6 {
+        for l in 0..LANES {
+            o[i][l] = y[i][l] + k[i][l] * a;
+        }
+    }
+    o
+}
+
+/// sin, cos of the stage angle `th` from θ's (the scalar step's `sc`: Taylor series of δ when
+/// |δ| ≤ 1e-3, else `sin_cos`).
+#[inline(always)]
+fn lanes_stage_trig(theta: &Lane, s0: &Lane, c0: &Lane, th: &Lane) -> (Lane, Lane) {
+    let (mut s, mut c) = ([0.0; LANES], [0.0; LANES]);
+    let mut slow = false;
+    for l in 0..LANES {
+        let d = th[l] - theta[l];
+        let fast = d.abs() <= 1e-3;
+        slow |= !fast;
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+        let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+        s[l] = s0[l] * cd + c0[l] * sd;
+        c[l] = c0[l] * cd - s0[l] * sd;
+    }
+    if slow {
+        for l in 0..LANES {
+            // "not ≤" rather than ">": a NaN δ takes sin_cos, as in the scalar step
+            let fast = (th[l] - theta[l]).abs() <= 1e-3;
+            if !fast {
+                (s[l], c[l]) = th[l].sin_cos();
+            }
+        }
+    }
+    (s, c)
+}
+
+#[inline(always)]
+fn rk4_lanes_model<const SIGNED: bool, const FLOAT: bool>(
+    p: &LaneParams,
+    surface: Option<FloatingSurface>,
+    st: &mut LaneStep,
+    h: f64,
+) {
+    let y = st.y;
+    let theta = y[THETA];
+    let mut k1 = [[0.0; LANES]; 6];
+    let mut k2 = [[0.0; LANES]; 6];
+    let mut k3 = [[0.0; LANES]; 6];
+    let mut k4 = [[0.0; LANES]; 6];
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[0], &y, &st.s0, &st.c0, &mut k1);
+    let y2 = lanes_axpy(&y, &k1, 0.5 * h);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y2[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], &y2, &s, &c, &mut k2);
+    let y3 = lanes_axpy(&y, &k2, 0.5 * h);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y3[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], &y3, &s, &c, &mut k3);
+    let y4 = lanes_axpy(&y, &k3, h);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y4[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[2], &y4, &s, &c, &mut k4);
+    let h6 = h / 6.0;
+    for i in 0..6 {
+        for l in 0..LANES {
+            // nalgebra's `y += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)`, element by element
+            st.y[i][l] += (k1[i][l] + (k2[i][l] + k3[i][l]) * 2.0 + k4[i][l]) * h6;
+        }
+    }
+}
+
 impl<D: Fn(f64) -> f64> Dynamics for Glider<'_, D> {
     #[inline(always)]
     fn rhs(&self, t: f64, y: &State, dy: &mut State) {

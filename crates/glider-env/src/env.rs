@@ -9,7 +9,7 @@ use std::f64::consts::FRAC_PI_2;
 
 use crate::config::{ActionMode, EnvConfig, Feedforward, RewardConfig};
 use crate::cost::{mass_drive_energy_j, max_vertical_speed, pump_energy_j, CostAcc, EpisodeCost};
-use crate::dynamics::{glide_trim_u2, steady_glide, Glider, State, Q, THETA, U, W, Z};
+use crate::dynamics::{glide_trim_u2, steady_glide, Glider, LaneStep, State, Q, THETA, U, W, Z};
 use crate::error::{GliderError, Result};
 use crate::metrics::{EpisodeAcc, EpisodeMetrics, SegmentAcc};
 use crate::model::Surface;
@@ -214,6 +214,18 @@ pub struct GliderEnv {
     /// The episode cost J, accumulated every substep (the default reward is −ΔJ).
     cost: CostAcc,
     episode_return: f64,
+}
+
+/// What the first part of a substep leaves for the integration and the last part.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Substep {
+    t: f64,
+    prev: State,
+    du1: f64,
+    du2: f64,
+    s0: f64,
+    c0: f64,
+    burst: bool,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -498,6 +510,26 @@ impl GliderEnv {
 
     /// Advance one control step (ZOH over `substeps` physics substeps).
     pub fn step(&mut self, action: &[f64]) -> Result<StepOutcome> {
+        let (u1_cmd, u2_direct) = self.step_begin(action)?;
+        let mut pumped = 0.0;
+        let mut moved = 0.0;
+        let mut termination = None;
+        for _ in 0..self.substeps {
+            let (dp, dm, term) = self.substep(u1_cmd, u2_direct);
+            pumped += dp;
+            moved += dm;
+            if term.is_some() {
+                termination = term;
+                break;
+            }
+        }
+        Ok(self.step_end(pumped, moved, termination))
+    }
+
+    /// The start of [`Self::step`]: the checks, and the commands the action gives (U1, and U2
+    /// in direct mode). Nothing changes on error.
+    #[inline(always)]
+    pub(crate) fn step_begin(&mut self, action: &[f64]) -> Result<(f64, Option<f64>)> {
         match self.status {
             Status::Running => {}
             Status::NotReset => return Err(GliderError::NotReset),
@@ -512,18 +544,18 @@ impl GliderEnv {
         let u1_cmd = Self::scale(action[0], self.u1.limits);
         let u2_direct = (self.cfg.action_mode == ActionMode::Direct)
             .then(|| Self::scale(action[1], self.u2.limits));
-        let mut pumped = 0.0;
-        let mut moved = 0.0;
-        let mut termination = None;
-        for _ in 0..self.substeps {
-            let (dp, dm, term) = self.substep(u1_cmd, u2_direct);
-            pumped += dp;
-            moved += dm;
-            if term.is_some() {
-                termination = term;
-                break;
-            }
-        }
+        Ok((u1_cmd, u2_direct))
+    }
+
+    /// The end of [`Self::step`] after its substeps (`pumped`, `moved`: the summed |ΔU1|,
+    /// |ΔU2|; `termination`: why the last substep ended the episode).
+    #[inline(always)]
+    pub(crate) fn step_end(
+        &mut self,
+        pumped: f64,
+        moved: f64,
+        termination: Option<Termination>,
+    ) -> StepOutcome {
         self.steps += 1;
         let t = self.time();
         self.write_obs();
@@ -553,17 +585,32 @@ impl GliderEnv {
                 terminated: termination,
             };
         }
-        Ok(StepOutcome {
+        StepOutcome {
             reward,
             terminated,
             truncated,
             termination,
-        })
+        }
+    }
+
+    /// Physics substeps per control step.
+    #[inline(always)]
+    pub(crate) fn substeps(&self) -> usize {
+        self.substeps
     }
 
     /// One physics substep with the actuators commanded; returns (|ΔU1|, |ΔU2|, termination).
     #[inline(always)]
     fn substep(&mut self, u1_cmd: f64, u2_direct: Option<f64>) -> (f64, f64, Option<Termination>) {
+        let sub = self.substep_begin(u1_cmd, u2_direct);
+        self.integrate(&sub);
+        self.substep_end(&sub)
+    }
+
+    /// The first part of a substep: the reference schedule, the autopilot, the actuators; what
+    /// the integration and [`Self::substep_end`] need.
+    #[inline(always)]
+    pub(crate) fn substep_begin(&mut self, u1_cmd: f64, u2_direct: Option<f64>) -> Substep {
         let dt = self.cfg.physics_dt;
         let t = self.time();
         // advance the reference schedule
@@ -598,20 +645,33 @@ impl GliderEnv {
         };
         let du1 = self.u1.update(u1_cmd);
         let du2 = self.u2.update(u2_cmd);
-        let (dp, dm) = (du1.abs(), du2.abs());
-        let prev = self.state;
         let theta = self.state[THETA];
         let (s0, c0) = if self.trig[0].to_bits() == theta.to_bits() {
             (self.trig[1], self.trig[2])
         } else {
             theta.sin_cos()
         };
+        Substep {
+            t,
+            prev: self.state,
+            du1,
+            du2,
+            s0,
+            c0,
+            // Most substeps see no burst: those are integrated with d ≡ 0 (same values, no
+            // burst scan at each of RK4's four stages).
+            burst: self.world.scenario.disturbance_active_in(t, t + dt),
+        }
+    }
+
+    /// The substep's RK4 step of this env alone.
+    #[inline(always)]
+    fn integrate(&mut self, sub: &Substep) {
+        let (t, dt, s0, c0) = (sub.t, self.cfg.physics_dt, sub.s0, sub.c0);
         let scenario = &self.world.scenario;
         let (params, u1, u2) = (&self.world.params, self.u1.value, self.u2.value);
         let (drag, surface) = (self.cfg.model.drag, self.cfg.model.floating_surface());
-        // Most substeps see no burst: integrate those with d ≡ 0 (same values, no burst scan
-        // at each of RK4's four stages).
-        if scenario.disturbance_active_in(t, t + dt) {
+        if sub.burst {
             let f = Glider {
                 params,
                 u1,
@@ -632,6 +692,51 @@ impl GliderEnv {
             };
             f.rk4_step_trig(t, &mut self.state, dt, s0, c0);
         }
+    }
+
+    /// This env's lane of a [`LaneStep`] for the substep `sub` began: state, applied inputs,
+    /// d(t) at the stage times (0 without an active burst, as [`Self::integrate`] does) and
+    /// sin θ, cos θ.
+    #[inline(always)]
+    pub(crate) fn lane_inputs(&self, sub: &Substep, st: &mut LaneStep, l: usize) {
+        for (i, v) in self.state.iter().enumerate() {
+            st.y[i][l] = *v;
+        }
+        st.u1[l] = self.u1.value;
+        st.u2[l] = self.u2.value;
+        let (t, h) = (sub.t, self.cfg.physics_dt);
+        let s = &self.world.scenario;
+        let d = if sub.burst {
+            [
+                s.disturbance_at(t),
+                s.disturbance_at(t + 0.5 * h),
+                s.disturbance_at(t + h),
+            ]
+        } else {
+            [0.0; 3]
+        };
+        for (k, v) in d.into_iter().enumerate() {
+            st.d[k][l] = v;
+        }
+        st.s0[l] = sub.s0;
+        st.c0[l] = sub.c0;
+    }
+
+    /// Put lane `l` of an integrated [`LaneStep`] back as this env's state.
+    #[inline(always)]
+    pub(crate) fn set_lane_state(&mut self, st: &LaneStep, l: usize) {
+        for (i, v) in self.state.iter_mut().enumerate() {
+            *v = st.y[i][l];
+        }
+    }
+
+    /// The last part of a substep, after the integration: the clock, the envelope, J and the
+    /// metrics. Returns (|ΔU1|, |ΔU2|, termination).
+    #[inline(always)]
+    pub(crate) fn substep_end(&mut self, sub: &Substep) -> (f64, f64, Option<Termination>) {
+        let dt = self.cfg.physics_dt;
+        let (du1, du2, prev) = (sub.du1, sub.du2, sub.prev);
+        let (dp, dm) = (du1.abs(), du2.abs());
         self.n += 1;
         let term = self.check_envelope();
         if term == Some(Termination::NonFiniteState) {

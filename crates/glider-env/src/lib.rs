@@ -9,6 +9,7 @@ pub mod dynamics;
 pub mod env;
 pub mod episode;
 pub mod error;
+mod lanes;
 pub mod metrics;
 pub mod mlp;
 pub mod model;

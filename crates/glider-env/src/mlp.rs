@@ -19,9 +19,11 @@ use serde::Deserialize;
 use serde_json::Value;
 
 use crate::config::EnvConfig;
+use crate::dynamics::LANES;
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
+use crate::lanes::{run_lanes, LanePolicy};
 
 pub const FORMAT: &str = "glider-gym-policy";
 pub const FORMAT_VERSION: u64 = 1;
@@ -375,13 +377,7 @@ pub fn run_mlp_episode_observed(
     let mut action = vec![0.0; mlp.act_dim];
     loop {
         mlp.act_into(env.observation(), &mut scratch, &mut action);
-        if action.iter().any(|a| !a.is_finite()) {
-            return Err(GliderError::InvalidAction(format!(
-                "policy {} returned a non-finite action {action:?} at step {}",
-                mlp.name,
-                env.steps()
-            )));
-        }
+        check_action_finite(mlp, env, &action)?;
         let o = env.step(&action)?;
         observe(env);
         if o.terminated || o.truncated {
@@ -414,10 +410,49 @@ fn check_dims(env: &GliderEnv, mlp: &Mlp) -> Result<()> {
 pub fn rollout_mlp(cfg: &EnvConfig, mlp: &Mlp, seeds: &[u64]) -> Result<Vec<EpisodeRecord>> {
     let proto = GliderEnv::new(cfg.clone())?;
     check_dims(&proto, mlp)?;
-    seeds
-        .par_iter()
-        .map(|&seed| run_mlp_episode(&mut proto.clone(), mlp, seed))
-        .collect()
+    let actor = MlpActor {
+        mlp,
+        scratch: mlp.scratch(),
+    };
+    let groups = seeds
+        .par_chunks(LANES)
+        .map(|group| {
+            run_lanes(&proto, &actor, group)?
+                .iter()
+                .map(|env| EpisodeRecord::from_env(env, false))
+                .collect::<Result<Vec<_>>>()
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok(groups.into_iter().flatten().collect())
+}
+
+/// An exported policy as a lane policy (its own scratch buffers), with
+/// [`run_mlp_episode`]'s check of the actions.
+#[derive(Clone)]
+struct MlpActor<'a> {
+    mlp: &'a Mlp,
+    scratch: [Vec<f64>; 2],
+}
+
+impl LanePolicy for MlpActor<'_> {
+    fn reset(&mut self) {}
+    #[inline(always)]
+    fn act(&mut self, env: &GliderEnv, action: &mut [f64]) -> Result<()> {
+        self.mlp
+            .act_into(env.observation(), &mut self.scratch, action);
+        check_action_finite(self.mlp, env, action)
+    }
+}
+
+fn check_action_finite(mlp: &Mlp, env: &GliderEnv, action: &[f64]) -> Result<()> {
+    if action.iter().any(|a| !a.is_finite()) {
+        return Err(GliderError::InvalidAction(format!(
+            "policy {} returned a non-finite action {action:?} at step {}",
+            mlp.name,
+            env.steps()
+        )));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -7,10 +7,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::config::{ActionMode, EnvConfig};
-use crate::dynamics::{Q, THETA, U, W, X, Z};
+use crate::dynamics::{LANES, Q, THETA, U, W, X, Z};
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
+use crate::lanes::{run_lanes, LanePolicy};
 use crate::metrics::EpisodeMetrics;
 
 /// A depth controller as a policy: observation → normalised buoyancy action.
@@ -223,8 +224,35 @@ pub fn run_episode(
     })
 }
 
+impl LanePolicy for ReferencePolicy {
+    fn reset(&mut self) {
+        ReferencePolicy::reset(self);
+    }
+    #[inline(always)]
+    fn act(&mut self, env: &GliderEnv, action: &mut [f64]) -> Result<()> {
+        action[0] = ReferencePolicy::act(self, env.observation()).1;
+        Ok(())
+    }
+}
+
+/// The result of an episode a [`run_lanes`] group ran to its end.
+fn lane_result(env: &GliderEnv) -> Result<EpisodeResult> {
+    Ok(EpisodeResult {
+        seed: env.world().seed,
+        steps: env.steps(),
+        episode_return: env.episode_return(),
+        metrics: env.episode_metrics().ok_or_else(|| {
+            GliderError::invalid("metrics", "off", "run_lanes enables them before reset")
+        })?,
+        trajectory: None,
+        record: EpisodeRecord::from_env(env, false)?,
+    })
+}
+
 /// Roll `policy` out over `seeds` in parallel (rayon), one fresh env per episode.
-/// Results are in the order of `seeds` and do not depend on the number of threads.
+/// Results are in the order of `seeds` and do not depend on the number of threads. Without a
+/// trajectory (`record_every = 0`) the episodes run [`LANES`] at a time (`run_lanes`: the
+/// same numbers as [`run_episode`], bit for bit, faster).
 pub fn rollout(
     cfg: &EnvConfig,
     policy: &ReferencePolicy,
@@ -233,6 +261,18 @@ pub fn rollout(
 ) -> Result<Vec<EpisodeResult>> {
     let cfg = reference_config(cfg)?;
     let proto = GliderEnv::new(cfg)?;
+    if record_every == 0 {
+        let groups = seeds
+            .par_chunks(LANES)
+            .map(|group| {
+                run_lanes(&proto, policy, group)?
+                    .iter()
+                    .map(lane_result)
+                    .collect::<Result<Vec<_>>>()
+            })
+            .collect::<Result<Vec<_>>>()?;
+        return Ok(groups.into_iter().flatten().collect());
+    }
     seeds
         .par_iter()
         .map(|&seed| {

@@ -1,0 +1,227 @@
+//! Native rollouts [`LANES`] episodes at a time: each episode keeps its own [`GliderEnv`]
+//! (schedule, actuators, autopilot, cost, metrics, observation), and at every physics substep
+//! the RK4 steps of all of them are computed together by [`rk4_lanes`], whose arithmetic the
+//! compiler vectorises across the lanes. Every lane does the operations of a lone env's
+//! [`GliderEnv::step`] in the same order, so each episode's record is bit for bit the one the
+//! single env gives (tests below, and in `rollout` and `mlp`); which episodes share a group,
+//! and how many, changes nothing.
+
+use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES};
+use crate::env::{GliderEnv, Substep, Termination};
+use crate::error::Result;
+
+/// A policy the lanes can drive: one per episode, cloned from a prototype.
+pub(crate) trait LanePolicy: Clone {
+    /// Back to the initial state (called after the env's reset).
+    fn reset(&mut self);
+    /// The action for `env`'s current observation, into `action` (the env's action length).
+    fn act(&mut self, env: &GliderEnv, action: &mut [f64]) -> Result<()>;
+}
+
+/// Run one episode per seed (at most [`LANES`]) of a clone of `policy` in a clone of `proto`
+/// (metrics on), all in lock-step; returns the finished envs, in the order of `seeds`.
+pub(crate) fn run_lanes<P: LanePolicy>(
+    proto: &GliderEnv,
+    policy: &P,
+    seeds: &[u64],
+) -> Result<Vec<GliderEnv>> {
+    let n = seeds.len();
+    assert!(n <= LANES, "at most {LANES} episodes per group, got {n}");
+    if n == 0 {
+        return Ok(Vec::new());
+    }
+    let mut envs = Vec::with_capacity(n);
+    let mut policies = Vec::with_capacity(n);
+    for &seed in seeds {
+        let mut env = proto.clone();
+        env.set_metrics(true);
+        env.reset(seed);
+        let mut p = policy.clone();
+        p.reset();
+        envs.push(env);
+        policies.push(p);
+    }
+    // Lanes beyond `n` repeat the last world's parameters; their results are never read.
+    let params = LaneParams::from_fn(|l| envs[l.min(n - 1)].world().params);
+    let cfg = proto.config();
+    let (drag, surface, dt) = (cfg.model.drag, cfg.model.floating_surface(), cfg.physics_dt);
+    let substeps = proto.substeps();
+    let mut active = [false; LANES];
+    active[..n].fill(true);
+    let mut action = vec![0.0; proto.action_dim()];
+    let mut commands = [(0.0, None); LANES];
+    let mut st = LaneStep::default();
+    let mut begun: [Option<Substep>; LANES] = [None; LANES];
+    while active.iter().any(|&a| a) {
+        for l in 0..n {
+            if active[l] {
+                policies[l].act(&envs[l], &mut action)?;
+                commands[l] = envs[l].step_begin(&action)?;
+            }
+        }
+        // per lane: Σ|ΔU1|, Σ|ΔU2| over the step's substeps, and a termination
+        let mut sums = [(0.0, 0.0, None::<Termination>); LANES];
+        let mut running = active;
+        for _ in 0..substeps {
+            if !running.iter().any(|&r| r) {
+                break;
+            }
+            for l in 0..n {
+                if running[l] {
+                    let (u1_cmd, u2_direct) = commands[l];
+                    let sub = envs[l].substep_begin(u1_cmd, u2_direct);
+                    envs[l].lane_inputs(&sub, &mut st, l);
+                    begun[l] = Some(sub);
+                }
+            }
+            rk4_lanes(&params, drag, surface, &mut st, dt);
+            for l in 0..n {
+                if let Some(sub) = begun[l].take() {
+                    envs[l].set_lane_state(&st, l);
+                    let (dp, dm, term) = envs[l].substep_end(&sub);
+                    sums[l].0 += dp;
+                    sums[l].1 += dm;
+                    if term.is_some() {
+                        sums[l].2 = term;
+                        running[l] = false;
+                    }
+                }
+            }
+        }
+        for l in 0..n {
+            if active[l] {
+                let (pumped, moved, term) = sums[l];
+                let o = envs[l].step_end(pumped, moved, term);
+                if o.terminated || o.truncated {
+                    active[l] = false;
+                }
+            }
+        }
+    }
+    Ok(envs)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::EnvConfig;
+    use crate::env::GliderEnv;
+    use crate::mlp::{rollout_mlp, run_mlp_episode, Mlp};
+    use crate::rollout::{reference_config, rollout, run_episode, ReferencePolicy};
+    use serde_json::{json, Value};
+
+    /// standard-v1's options (the current model) with a scenario.
+    fn v1(scenario: Value) -> Value {
+        json!({"scenario": scenario, "params": "literal", "control_dt": 1.0, "physics_dt": 0.01,
+               "model": {"drag": "signed", "surface": "float"},
+               "autopilot": {"kp": 0.2, "ki": 0.005, "kd": 1.0, "feedforward": "glide"}})
+    }
+
+    /// 0.1.0's model: eq. (5) verbatim, surfacing terminates.
+    fn v0(scenario: Value) -> Value {
+        json!({"scenario": scenario, "model": {"drag": "paper", "surface": "terminate"}})
+    }
+
+    fn worlds() -> Vec<(&'static str, Value)> {
+        vec![
+            ("paper-case3 (bursts)", v1(json!("paper-case3"))),
+            (
+                "sawtooth (climbs to the surface zone)",
+                v1(json!("sawtooth")),
+            ),
+            (
+                "random, noise and model uncertainty",
+                v1(
+                    json!({"base": "random", "duration_s": 300.0, "depth_noise_std_m": 0.02,
+                          "uncertainty": {"hydro_delta": 0.2}}),
+                ),
+            ),
+            (
+                "0.1.0 model, random",
+                v0(json!({"base": "random", "duration_s": 300.0})),
+            ),
+        ]
+    }
+
+    fn json_of(r: &crate::episode::EpisodeRecord) -> String {
+        r.to_json().unwrap()
+    }
+
+    /// Every seed's record from the lanes is the single env's, bit for bit (the JSON prints
+    /// every float exactly), for any group size (11 seeds: a full group of 8 and one of 3).
+    #[test]
+    fn reference_lanes_give_the_single_env_records() {
+        let seeds: Vec<u64> = (0..11).collect();
+        let mut terminated = 0;
+        for (what, opts) in worlds() {
+            let cfg = EnvConfig::from_json(&opts).unwrap();
+            for name in ["pid", "fladrc"] {
+                let p = ReferencePolicy::new(name, &Value::Null, [-0.5, 0.5]).unwrap();
+                let lanes = rollout(&cfg, &p, &seeds, 0).unwrap();
+                let mut env = GliderEnv::new(reference_config(&cfg).unwrap()).unwrap();
+                for (r, &seed) in lanes.iter().zip(&seeds) {
+                    let mut pol = p.clone();
+                    let single = run_episode(&mut env, &mut pol, seed, 0).unwrap();
+                    assert_eq!(r.seed, seed);
+                    assert_eq!(
+                        json_of(&r.record),
+                        json_of(&single.record),
+                        "{what}, {name}, seed {seed}"
+                    );
+                    assert_eq!(r.episode_return.to_bits(), single.episode_return.to_bits());
+                    assert_eq!(r.steps, single.steps);
+                    terminated += usize::from(r.record.terminated);
+                }
+            }
+        }
+        // the 0.1.0 model makes some episodes end early: lanes that stop while others go on
+        assert!(
+            terminated > 0,
+            "no episode terminated: the test misses that case"
+        );
+    }
+
+    fn constant_mlp(obs_dim: usize, bias: f64) -> Mlp {
+        let doc = json!({
+            "format": crate::mlp::FORMAT, "format_version": 1, "name": "c", "algo": "ppo",
+            "observation_space": {"shape": [obs_dim], "low": vec![-1e9; obs_dim],
+                                  "high": vec![1e9; obs_dim]},
+            "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
+            "network": {"obs_scale": null, "obs_normalization": null, "output": "clip",
+                        "layers": [
+                            {"weight": vec![vec![0.01; obs_dim]; 4], "bias": [0.1, -0.2, 0.3, 0.0],
+                             "activation": "tanh"},
+                            {"weight": [[1.0, -1.0, 0.5, 2.0]], "bias": [bias],
+                             "activation": "identity"}]},
+        });
+        Mlp::from_json(&doc).unwrap()
+    }
+
+    /// The same for an exported policy at 100 substeps per step, including episodes that end
+    /// in the middle of a step (0.1.0's model, surfacing).
+    #[test]
+    fn mlp_lanes_give_the_single_env_records() {
+        let seeds: Vec<u64> = (100..113).collect();
+        let mut terminated = 0;
+        for (what, opts) in worlds() {
+            let cfg = EnvConfig::from_json(&opts).unwrap();
+            let mut env = GliderEnv::new(cfg.clone()).unwrap();
+            for bias in [0.4, -3.0] {
+                let mlp = constant_mlp(env.obs_dim(), bias);
+                let lanes = rollout_mlp(&cfg, &mlp, &seeds).unwrap();
+                for (r, &seed) in lanes.iter().zip(&seeds) {
+                    let single = run_mlp_episode(&mut env, &mlp, seed).unwrap();
+                    assert_eq!(
+                        json_of(r),
+                        json_of(&single),
+                        "{what}, bias {bias}, seed {seed}"
+                    );
+                    terminated += usize::from(r.terminated);
+                }
+            }
+        }
+        assert!(
+            terminated > 0,
+            "no episode terminated: the test misses that case"
+        );
+    }
+}

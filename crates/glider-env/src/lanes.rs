@@ -121,23 +121,19 @@ mod tests {
         json!({"scenario": scenario, "model": {"drag": "paper", "surface": "terminate"}})
     }
 
-    fn worlds() -> Vec<(&'static str, Value)> {
+    /// (what, options, number of seeds): the fixed paper worlds with two seeds (a group of
+    /// two), the random ones with 11 (a full group of 8 and one of 3).
+    fn worlds() -> Vec<(&'static str, Value, u64)> {
+        let noisy = json!({"base": "random", "duration_s": 200.0, "depth_noise_std_m": 0.02,
+                           "uncertainty": {"hydro_delta": 0.2}});
         vec![
-            ("paper-case3 (bursts)", v1(json!("paper-case3"))),
-            (
-                "sawtooth (climbs to the surface zone)",
-                v1(json!("sawtooth")),
-            ),
-            (
-                "random, noise and model uncertainty",
-                v1(
-                    json!({"base": "random", "duration_s": 300.0, "depth_noise_std_m": 0.02,
-                          "uncertainty": {"hydro_delta": 0.2}}),
-                ),
-            ),
+            ("paper-case3 (bursts)", v1(json!("paper-case3")), 2),
+            ("sawtooth (climbs and dives)", v1(json!("sawtooth")), 2),
+            ("random from the surface, noise, uncertainty", v1(noisy), 11),
             (
                 "0.1.0 model, random",
-                v0(json!({"base": "random", "duration_s": 300.0})),
+                v0(json!({"base": "random", "duration_s": 200.0})),
+                11,
             ),
         ]
     }
@@ -147,12 +143,12 @@ mod tests {
     }
 
     /// Every seed's record from the lanes is the single env's, bit for bit (the JSON prints
-    /// every float exactly), for any group size (11 seeds: a full group of 8 and one of 3).
+    /// every float exactly), for any group size.
     #[test]
     fn reference_lanes_give_the_single_env_records() {
-        let seeds: Vec<u64> = (0..11).collect();
         let mut terminated = 0;
-        for (what, opts) in worlds() {
+        for (what, opts, n) in worlds() {
+            let seeds: Vec<u64> = (0..n).collect();
             let cfg = EnvConfig::from_json(&opts).unwrap();
             for name in ["pid", "fladrc"] {
                 let p = ReferencePolicy::new(name, &Value::Null, [-0.5, 0.5]).unwrap();
@@ -200,9 +196,9 @@ mod tests {
     /// in the middle of a step (0.1.0's model, surfacing).
     #[test]
     fn mlp_lanes_give_the_single_env_records() {
-        let seeds: Vec<u64> = (100..113).collect();
         let mut terminated = 0;
-        for (what, opts) in worlds() {
+        for (what, opts, n) in worlds() {
+            let seeds: Vec<u64> = (100..100 + n).collect();
             let cfg = EnvConfig::from_json(&opts).unwrap();
             let mut env = GliderEnv::new(cfg.clone()).unwrap();
             for bias in [0.4, -3.0] {

@@ -1,7 +1,9 @@
 //! The floor under any evaluation job: `SUBSTEPS` bare RK4 substeps of eq. (5) (the default
 //! model: signed drag, floating surface) with fixed inputs, no controller, no metrics, no
-//! cost, split over all cores with rayon as the leaderboard's batch is. Used by
-//! benchmarks/bench_leaderboard.py to show how fast the main job could be at best.
+//! cost, integrated `LANES` episodes at a time by `rk4_lanes` as the native rollouts do, the
+//! groups split over all cores with rayon (the count is rounded up to whole groups of
+//! 60,000-substep episodes). Used by benchmarks/bench_leaderboard.py to show how fast the main
+//! job could be at best.
 //!
 //! With `controllers` as a second argument, half of the episodes (the share of the main job's
 //! substeps that the three reference controllers fly) also run one of the registered
@@ -14,8 +16,9 @@
 use std::hint::black_box;
 use std::time::Instant;
 
+use glider_env::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES, THETA, Z};
 use glider_env::rollout::ReferencePolicy;
-use glider_env::{Drag, FloatingSurface, Glider, GliderParams, State};
+use glider_env::{Drag, FloatingSurface, GliderParams};
 use rayon::prelude::*;
 use serde_json::Value;
 
@@ -40,36 +43,43 @@ fn main() {
         .iter()
         .map(|n| ReferencePolicy::new(n, &Value::Null, [-0.5, 0.5]).unwrap())
         .collect();
+    // Episodes in groups of LANES, integrated together by `rk4_lanes` as the native rollouts
+    // do (the fastest integration the core has); group k holds episodes k·LANES.. .
+    let groups = episodes.div_ceil(LANES as u64);
+    let params = LaneParams::from_fn(|_| p);
     let run = |k: u64| {
-        let mut y = State::zeros();
-        y[1] = 50.0 + k as f64 * 1e-3;
-        let n = per.min(substeps - k * per);
-        // episodes 0, 1, 2 of every 6 fly a controller, 3, 4, 5 fixed inputs
-        let mut policy =
-            (with_controllers && k % 6 < 3).then(|| policies[(k % 6) as usize].clone());
-        for i in 0..n {
-            let u1 = match policy.as_mut() {
-                Some(pol) => pol.act(&[y[1], 100.0]).0.clamp(-0.5, 0.5),
-                None => black_box(0.1),
-            };
-            let g = Glider {
-                params: &p,
-                u1,
-                u2: black_box(0.0),
-                disturbance: |_t: f64| 0.0,
-                drag: Drag::Signed,
-                surface,
-            };
-            g.rk4_step(i as f64 * 0.01, &mut y, 0.01);
+        let mut st = LaneStep::default();
+        for l in 0..LANES {
+            st.y[Z][l] = 50.0 + (k as usize * LANES + l) as f64 * 1e-3;
         }
-        black_box(y[1])
+        let n = per;
+        // episodes 0, 1, 2 of every 6 fly a controller, 3, 4, 5 fixed inputs
+        let mut lane_policies: Vec<Option<ReferencePolicy>> = (0..LANES)
+            .map(|l| {
+                let e = k as usize * LANES + l;
+                (with_controllers && e % 6 < 3).then(|| policies[e % 6].clone())
+            })
+            .collect();
+        for _ in 0..n {
+            for (l, pol) in lane_policies.iter_mut().enumerate() {
+                st.u1[l] = match pol.as_mut() {
+                    Some(pol) => pol.act(&[st.y[Z][l], 100.0]).0.clamp(-0.5, 0.5),
+                    None => black_box(0.1),
+                };
+                let (s, c) = st.y[THETA][l].sin_cos();
+                st.s0[l] = s;
+                st.c0[l] = c;
+            }
+            rk4_lanes(&params, Drag::Signed, surface, &mut st, 0.01);
+        }
+        black_box(st.y[Z][0])
     };
-    let sample = episodes.min(24);
+    let sample = groups.min(3);
     let t0 = Instant::now();
     let single: f64 = (0..sample).map(run).sum();
-    let ns = t0.elapsed().as_secs_f64() / (sample * per) as f64 * 1e9;
+    let ns = t0.elapsed().as_secs_f64() / (sample * per * LANES as u64) as f64 * 1e9;
     let t1 = Instant::now();
-    let all: f64 = (0..episodes).into_par_iter().map(run).sum();
+    let all: f64 = (0..groups).into_par_iter().map(run).sum();
     let wall = t1.elapsed().as_secs_f64();
     black_box(single + all);
     println!(

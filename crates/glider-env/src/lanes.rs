@@ -10,6 +10,10 @@ use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES};
 use crate::env::{GliderEnv, Substep, Termination};
 use crate::error::Result;
 
+/// Groups of fewer episodes run one env at a time: the lanes' RK4 costs the same for any
+/// number of lanes in use, and below this many it is slower than stepping them one by one.
+const MIN_LANES: usize = 3;
+
 /// A policy the lanes can drive: one per episode, cloned from a prototype.
 pub(crate) trait LanePolicy: Clone {
     /// Back to the initial state (called after the env's reset).
@@ -42,6 +46,20 @@ pub(crate) fn run_lanes<P: LanePolicy>(
         policies.push(p);
     }
     // Lanes beyond `n` repeat the last world's parameters; their results are never read.
+    if n < MIN_LANES {
+        // too few to fill the lanes: one env at a time (the same numbers)
+        let mut action = vec![0.0; proto.action_dim()];
+        for (env, p) in envs.iter_mut().zip(&mut policies) {
+            loop {
+                p.act(env, &mut action)?;
+                let o = env.step(&action)?;
+                if o.terminated || o.truncated {
+                    break;
+                }
+            }
+        }
+        return Ok(envs);
+    }
     let params = LaneParams::from_fn(|l| envs[l.min(n - 1)].world().params);
     let cfg = proto.config();
     let (drag, surface, dt) = (cfg.model.drag, cfg.model.floating_surface(), cfg.physics_dt);
@@ -121,19 +139,19 @@ mod tests {
         json!({"scenario": scenario, "model": {"drag": "paper", "surface": "terminate"}})
     }
 
-    /// (what, options, number of seeds): the fixed paper worlds with two seeds (a group of
-    /// two), the random ones with 11 (a full group of 8 and one of 3).
+    /// (what, options, number of seeds): the fixed paper worlds with 4 and 3 seeds (a part
+    /// of the lanes idle), the random ones with 13 (a full group of 8 and one of 5).
     fn worlds() -> Vec<(&'static str, Value, u64)> {
         let noisy = json!({"base": "random", "duration_s": 200.0, "depth_noise_std_m": 0.02,
                            "uncertainty": {"hydro_delta": 0.2}});
         vec![
-            ("paper-case3 (bursts)", v1(json!("paper-case3")), 2),
-            ("sawtooth (climbs and dives)", v1(json!("sawtooth")), 2),
-            ("random from the surface, noise, uncertainty", v1(noisy), 11),
+            ("paper-case3 (bursts)", v1(json!("paper-case3")), 4),
+            ("sawtooth (climbs and dives)", v1(json!("sawtooth")), 3),
+            ("random from the surface, noise, uncertainty", v1(noisy), 13),
             (
                 "0.1.0 model, random",
                 v0(json!({"base": "random", "duration_s": 200.0})),
-                11,
+                13,
             ),
         ]
     }
@@ -219,5 +237,21 @@ mod tests {
             terminated > 0,
             "no episode terminated: the test misses that case"
         );
+    }
+
+    /// Groups too small for the lanes (1, 2 seeds) step one env at a time: the same records.
+    #[test]
+    fn small_groups_give_the_same_records() {
+        let cfg =
+            EnvConfig::from_json(&v1(json!({"base": "random", "duration_s": 100.0}))).unwrap();
+        let p = ReferencePolicy::new("fladrc", &Value::Null, [-0.5, 0.5]).unwrap();
+        let all = rollout(&cfg, &p, &[5, 6, 7, 8], 0).unwrap();
+        for (k, seeds) in [vec![5u64], vec![6, 7], vec![8]].into_iter().enumerate() {
+            let few = rollout(&cfg, &p, &seeds, 0).unwrap();
+            for r in &few {
+                let same = all.iter().find(|a| a.seed == r.seed).unwrap();
+                assert_eq!(json_of(&r.record), json_of(&same.record), "group {k}");
+            }
+        }
     }
 }

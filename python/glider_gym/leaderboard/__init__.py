@@ -36,7 +36,8 @@ Every episode's record is the Rust core's (`glider_env::episode::EpisodeRecord`:
 termination, return, every metric of `glider_env::metrics`, the cost J and its terms, the final
 state, the realised world and its SHA-256), whichever way the episode ran:
 
-- a registered controller: `_core.evaluate_reference` (natively, rayon over seeds);
+- a registered controller: `_core.evaluate_reference` (natively, rayon over groups of 8 seeds
+  stepped in lock-step, `glider_env::lanes`: each record bit for bit the single env's);
 - an exported policy (the shipped baselines, any `path.json`): `_core.evaluate_mlp` (the MLP
   evaluated inside the core, natively, rayon over seeds: no Python per control step; it agrees
   with the numpy evaluation to 1e-13 per action, tests/test_records.py);

@@ -74,13 +74,25 @@ def evaluate_reference(
     seeds: list[int],
     num_threads: int | None = None,
 ) -> list[str]: ...
+def evaluate_reference_traced(
+    name: str,
+    overrides_json: str,
+    options_json: str,
+    seeds: list[int],
+    trace_every: int,
+    num_threads: int | None = None,
+) -> tuple[list[str], list[tuple[float, float, float]]]: ...
 def evaluate_mlp(
     mlp_json: str, options_json: str, seeds: list[int], num_threads: int | None = None
 ) -> list[str]: ...
+def evaluate_mlp_traced(
+    mlp_json: str,
+    options_json: str,
+    seeds: list[int],
+    trace_every: int,
+    num_threads: int | None = None,
+) -> tuple[list[str], list[tuple[float, float, float]]]: ...
 def mlp_actions(mlp_json: str, observations: list[list[float]]) -> list[list[float]]: ...
-def mlp_trace(
-    mlp_json: str, options_json: str, seed: int, record_every: int
-) -> tuple[str, list[tuple[float, float, float]]]: ...
 def world_sha256(world_json: str) -> str: ...
 def canonical_json_sha256(json_text: str) -> str: ...
 

@@ -6,9 +6,37 @@
 //! single env gives (tests below, and in `rollout` and `mlp`); which episodes share a group,
 //! and how many, changes nothing.
 
-use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES};
+use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES, Z};
 use crate::env::{GliderEnv, Substep, Termination};
 use crate::error::Result;
+
+/// A row of a depth trace: (t, z, target depth).
+pub type TraceRow = (f64, f64, f64);
+
+fn trace_row(env: &GliderEnv) -> TraceRow {
+    let i = env.info();
+    (i.t, i.state[Z], i.target_depth)
+}
+
+/// The depth trace of one episode: a row after the reset, after every `every`-th step and
+/// after the last (none with `every` = 0).
+struct Tracer {
+    every: u64,
+    rows: Vec<TraceRow>,
+}
+
+impl Tracer {
+    fn start(&mut self, env: &GliderEnv) {
+        if self.every > 0 {
+            self.rows.push(trace_row(env));
+        }
+    }
+    fn step(&mut self, env: &GliderEnv, ended: bool) {
+        if self.every > 0 && (ended || env.steps() % self.every == 0) {
+            self.rows.push(trace_row(env));
+        }
+    }
+}
 
 /// Groups of fewer episodes run one env at a time: the lanes' RK4 costs the same for any
 /// number of lanes in use, and below this many it is slower than stepping them one by one.
@@ -23,16 +51,23 @@ pub(crate) trait LanePolicy: Clone {
 }
 
 /// Run one episode per seed (at most [`LANES`]) of a clone of `policy` in a clone of `proto`
-/// (metrics on), all in lock-step; returns the finished envs, in the order of `seeds`.
+/// (metrics on), all in lock-step; returns the finished envs, in the order of `seeds`, and the
+/// first episode's depth trace (a row after its reset, after every `trace_every`-th step and
+/// after its last; empty with `trace_every` = 0).
 pub(crate) fn run_lanes<P: LanePolicy>(
     proto: &GliderEnv,
     policy: &P,
     seeds: &[u64],
-) -> Result<Vec<GliderEnv>> {
+    trace_every: u64,
+) -> Result<(Vec<GliderEnv>, Vec<TraceRow>)> {
     let n = seeds.len();
     assert!(n <= LANES, "at most {LANES} episodes per group, got {n}");
+    let mut tracer = Tracer {
+        every: trace_every,
+        rows: Vec::new(),
+    };
     if n == 0 {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), tracer.rows));
     }
     let mut envs = Vec::with_capacity(n);
     let mut policies = Vec::with_capacity(n);
@@ -45,20 +80,25 @@ pub(crate) fn run_lanes<P: LanePolicy>(
         envs.push(env);
         policies.push(p);
     }
+    tracer.start(&envs[0]);
     // Lanes beyond `n` repeat the last world's parameters; their results are never read.
     if n < MIN_LANES {
         // too few to fill the lanes: one env at a time (the same numbers)
         let mut action = vec![0.0; proto.action_dim()];
-        for (env, p) in envs.iter_mut().zip(&mut policies) {
+        for (k, (env, p)) in envs.iter_mut().zip(&mut policies).enumerate() {
             loop {
                 p.act(env, &mut action)?;
                 let o = env.step(&action)?;
-                if o.terminated || o.truncated {
+                let ended = o.terminated || o.truncated;
+                if k == 0 {
+                    tracer.step(env, ended);
+                }
+                if ended {
                     break;
                 }
             }
         }
-        return Ok(envs);
+        return Ok((envs, tracer.rows));
     }
     let params = LaneParams::from_fn(|l| envs[l.min(n - 1)].world().params);
     let cfg = proto.config();
@@ -110,13 +150,17 @@ pub(crate) fn run_lanes<P: LanePolicy>(
             if active[l] {
                 let (pumped, moved, term) = sums[l];
                 let o = envs[l].step_end(pumped, moved, term);
-                if o.terminated || o.truncated {
+                let ended = o.terminated || o.truncated;
+                if l == 0 {
+                    tracer.step(&envs[0], ended);
+                }
+                if ended {
                     active[l] = false;
                 }
             }
         }
     }
-    Ok(envs)
+    Ok((envs, tracer.rows))
 }
 
 #[cfg(test)]
@@ -253,5 +297,41 @@ mod tests {
                 assert_eq!(json_of(&r.record), json_of(&same.record), "group {k}");
             }
         }
+    }
+
+    /// The first seed's trace from the lanes is the single env's trajectory at the same steps
+    /// (reference: every 100 steps; MLP: every step), whether the lanes or one env ran it.
+    #[test]
+    fn traces_are_the_first_episodes_trajectory() {
+        use crate::mlp::{rollout_mlp_traced, run_mlp_episode_observed};
+        use crate::rollout::rollout_traced;
+        let cfg =
+            EnvConfig::from_json(&v1(json!({"base": "random", "duration_s": 150.0}))).unwrap();
+        let p = ReferencePolicy::new("ladrc", &Value::Null, [-0.5, 0.5]).unwrap();
+        let mut env = GliderEnv::new(reference_config(&cfg).unwrap()).unwrap();
+        let single = run_episode(&mut env, &mut p.clone(), 3, 100).unwrap();
+        let tr = single.trajectory.unwrap();
+        let want: Vec<(f64, f64, f64)> = (0..tr.t.len())
+            .map(|i| (tr.t[i], tr.z[i], tr.target[i]))
+            .collect();
+        for seeds in [vec![3u64, 4, 5, 6, 7], vec![3]] {
+            let (results, rows) = rollout_traced(&cfg, &p, &seeds, 100).unwrap();
+            assert_eq!(rows, want, "{} seeds", seeds.len());
+            assert_eq!(json_of(&results[0].record), json_of(&single.record));
+        }
+        let mut env = GliderEnv::new(cfg.clone()).unwrap();
+        let mlp = constant_mlp(env.obs_dim(), 0.4);
+        let mut want = Vec::new();
+        run_mlp_episode_observed(&mut env, &mlp, 3, |e| {
+            let i = e.info();
+            want.push((i.t, i.state[crate::dynamics::Z], i.target_depth));
+        })
+        .unwrap();
+        for seeds in [vec![3u64, 4, 5, 6], vec![3, 4]] {
+            let (_, rows) = rollout_mlp_traced(&cfg, &mlp, &seeds, 1).unwrap();
+            assert_eq!(rows, want, "{} seeds", seeds.len());
+        }
+        let (_, none) = rollout_mlp_traced(&cfg, &mlp, &[3], 0).unwrap();
+        assert!(none.is_empty());
     }
 }

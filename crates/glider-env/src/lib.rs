@@ -23,6 +23,7 @@ pub use dynamics::{rk4_step, Dynamics, Glider, State};
 pub use env::{GliderEnv, StepInfo, StepOutcome, Termination, World};
 pub use episode::EpisodeRecord;
 pub use error::{GliderError, Result};
+pub use lanes::TraceRow;
 pub use mlp::Mlp;
 pub use model::{Drag, FloatingSurface, ModelConfig, Surface};
 pub use params::GliderParams;

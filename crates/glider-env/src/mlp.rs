@@ -23,7 +23,7 @@ use crate::dynamics::LANES;
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
-use crate::lanes::{run_lanes, LanePolicy};
+use crate::lanes::{run_lanes, LanePolicy, TraceRow};
 
 pub const FORMAT: &str = "glider-gym-policy";
 pub const FORMAT_VERSION: u64 = 1;
@@ -408,6 +408,18 @@ fn check_dims(env: &GliderEnv, mlp: &Mlp) -> Result<()> {
 /// Roll `mlp` out over `seeds` in parallel (rayon), one fresh env of `cfg` per episode;
 /// records in the order of `seeds`, independent of the number of threads.
 pub fn rollout_mlp(cfg: &EnvConfig, mlp: &Mlp, seeds: &[u64]) -> Result<Vec<EpisodeRecord>> {
+    Ok(rollout_mlp_traced(cfg, mlp, seeds, 0)?.0)
+}
+
+/// [`rollout_mlp`] with the depth trace of the first seed's episode from the same run: (t, z,
+/// target) after the reset, after every `trace_every`-th control step and after the last
+/// (none with `trace_every` = 0).
+pub fn rollout_mlp_traced(
+    cfg: &EnvConfig,
+    mlp: &Mlp,
+    seeds: &[u64],
+    trace_every: u64,
+) -> Result<(Vec<EpisodeRecord>, Vec<TraceRow>)> {
     let proto = GliderEnv::new(cfg.clone())?;
     check_dims(&proto, mlp)?;
     let actor = MlpActor {
@@ -416,14 +428,26 @@ pub fn rollout_mlp(cfg: &EnvConfig, mlp: &Mlp, seeds: &[u64]) -> Result<Vec<Epis
     };
     let groups = seeds
         .par_chunks(LANES)
-        .map(|group| {
-            run_lanes(&proto, &actor, group)?
+        .enumerate()
+        .map(|(k, group)| {
+            let every = if k == 0 { trace_every } else { 0 };
+            let (envs, rows) = run_lanes(&proto, &actor, group, every)?;
+            let records = envs
                 .iter()
                 .map(|env| EpisodeRecord::from_env(env, false))
-                .collect::<Result<Vec<_>>>()
+                .collect::<Result<Vec<_>>>()?;
+            Ok((records, rows))
         })
         .collect::<Result<Vec<_>>>()?;
-    Ok(groups.into_iter().flatten().collect())
+    let mut trace = Vec::new();
+    let mut records = Vec::with_capacity(seeds.len());
+    for (k, (group, rows)) in groups.into_iter().enumerate() {
+        if k == 0 {
+            trace = rows;
+        }
+        records.extend(group);
+    }
+    Ok((records, trace))
 }
 
 /// An exported policy as a lane policy (its own scratch buffers), with

@@ -11,7 +11,7 @@ use crate::dynamics::{LANES, Q, THETA, U, W, X, Z};
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
-use crate::lanes::{run_lanes, LanePolicy};
+use crate::lanes::{run_lanes, LanePolicy, TraceRow};
 use crate::metrics::EpisodeMetrics;
 
 /// A depth controller as a policy: observation → normalised buoyancy action.
@@ -249,6 +249,38 @@ fn lane_result(env: &GliderEnv) -> Result<EpisodeResult> {
     })
 }
 
+/// [`rollout`] without trajectories ([`LANES`] episodes at a time), with the depth trace of the
+/// first seed's episode from the same run: (t, z, target) after the reset, after every
+/// `trace_every`-th step and after the last (none with `trace_every` = 0).
+pub fn rollout_traced(
+    cfg: &EnvConfig,
+    policy: &ReferencePolicy,
+    seeds: &[u64],
+    trace_every: u64,
+) -> Result<(Vec<EpisodeResult>, Vec<TraceRow>)> {
+    let cfg = reference_config(cfg)?;
+    let proto = GliderEnv::new(cfg)?;
+    let groups = seeds
+        .par_chunks(LANES)
+        .enumerate()
+        .map(|(k, group)| {
+            let every = if k == 0 { trace_every } else { 0 };
+            let (envs, rows) = run_lanes(&proto, policy, group, every)?;
+            let results = envs.iter().map(lane_result).collect::<Result<Vec<_>>>()?;
+            Ok((results, rows))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut trace = Vec::new();
+    let mut results = Vec::with_capacity(seeds.len());
+    for (k, (group, rows)) in groups.into_iter().enumerate() {
+        if k == 0 {
+            trace = rows;
+        }
+        results.extend(group);
+    }
+    Ok((results, trace))
+}
+
 /// Roll `policy` out over `seeds` in parallel (rayon), one fresh env per episode.
 /// Results are in the order of `seeds` and do not depend on the number of threads. Without a
 /// trajectory (`record_every = 0`) the episodes run [`LANES`] at a time (`run_lanes`: the
@@ -259,20 +291,11 @@ pub fn rollout(
     seeds: &[u64],
     record_every: usize,
 ) -> Result<Vec<EpisodeResult>> {
+    if record_every == 0 {
+        return Ok(rollout_traced(cfg, policy, seeds, 0)?.0);
+    }
     let cfg = reference_config(cfg)?;
     let proto = GliderEnv::new(cfg)?;
-    if record_every == 0 {
-        let groups = seeds
-            .par_chunks(LANES)
-            .map(|group| {
-                run_lanes(&proto, policy, group)?
-                    .iter()
-                    .map(lane_result)
-                    .collect::<Result<Vec<_>>>()
-            })
-            .collect::<Result<Vec<_>>>()?;
-        return Ok(groups.into_iter().flatten().collect());
-    }
     seeds
         .par_iter()
         .map(|&seed| {

@@ -356,7 +356,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(records::evaluate_reference, m)?)?;
     m.add_function(wrap_pyfunction!(records::evaluate_mlp, m)?)?;
     m.add_function(wrap_pyfunction!(records::mlp_actions, m)?)?;
-    m.add_function(wrap_pyfunction!(records::mlp_trace, m)?)?;
+    m.add_function(wrap_pyfunction!(records::evaluate_reference_traced, m)?)?;
+    m.add_function(wrap_pyfunction!(records::evaluate_mlp_traced, m)?)?;
     m.add_function(wrap_pyfunction!(records::world_sha256, m)?)?;
     m.add_function(wrap_pyfunction!(records::canonical_json_sha256, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

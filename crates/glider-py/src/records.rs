@@ -3,9 +3,9 @@
 //! (`glider_env::episode::canonical_json`), parsed on the Python side.
 
 use glider_env::episode::{sha256_hex, EpisodeRecord};
-use glider_env::mlp::{rollout_mlp, run_mlp_episode_observed, Mlp};
-use glider_env::rollout::{rollout as native_rollout, ReferencePolicy};
-use glider_env::{EnvConfig, GliderEnv, GliderError, World};
+use glider_env::mlp::{rollout_mlp_traced, Mlp};
+use glider_env::rollout::{rollout_traced, ReferencePolicy};
+use glider_env::{EnvConfig, GliderError, TraceRow, World};
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
@@ -51,17 +51,43 @@ pub fn evaluate_reference(
     seeds: Vec<u64>,
     num_threads: Option<usize>,
 ) -> PyResult<Vec<String>> {
+    let (records, _) = evaluate_reference_traced(
+        py,
+        name,
+        overrides_json,
+        options_json,
+        seeds,
+        0,
+        num_threads,
+    )?;
+    Ok(records)
+}
+
+/// [`evaluate_reference`] and the depth trace of the first seed's episode from the same run:
+/// rows (t, z, target) after the reset, after every `trace_every`-th step and after the last
+/// (no rows with `trace_every` = 0).
+#[pyfunction]
+#[pyo3(signature = (name, overrides_json, options_json, seeds, trace_every, num_threads=None))]
+pub fn evaluate_reference_traced(
+    py: Python<'_>,
+    name: &str,
+    overrides_json: &str,
+    options_json: &str,
+    seeds: Vec<u64>,
+    trace_every: u64,
+    num_threads: Option<usize>,
+) -> PyResult<(Vec<String>, Vec<TraceRow>)> {
     let ov = parse_json("policy overrides", overrides_json)?;
     let v = parse_json("options", options_json)?;
     let cfg = EnvConfig::from_json(&v).map_err(to_py_err)?;
     let policy = ReferencePolicy::new(name, &ov, cfg.scenario.u1_limits_kg).map_err(to_py_err)?;
-    let records = py.allow_threads(|| {
+    let (records, rows) = py.allow_threads(|| {
         on_threads(num_threads, || {
-            native_rollout(&cfg, &policy, &seeds, 0)
-                .map(|rs| rs.into_iter().map(|r| r.record).collect::<Vec<_>>())
+            rollout_traced(&cfg, &policy, &seeds, trace_every)
+                .map(|(rs, rows)| (rs.into_iter().map(|r| r.record).collect::<Vec<_>>(), rows))
         })
     })?;
-    to_json(records)
+    Ok((to_json(records)?, rows))
 }
 
 /// Evaluate an exported policy (the JSON text of a `glider-gym-policy` file) over `seeds`,
@@ -76,57 +102,33 @@ pub fn evaluate_mlp(
     seeds: Vec<u64>,
     num_threads: Option<usize>,
 ) -> PyResult<Vec<String>> {
-    let doc = parse_json("exported policy", mlp_json)?;
-    let mlp = Mlp::from_json(&doc).map_err(to_py_err)?;
-    let v = parse_json("options", options_json)?;
-    let cfg = EnvConfig::from_json(&v).map_err(to_py_err)?;
-    let records =
-        py.allow_threads(|| on_threads(num_threads, || rollout_mlp(&cfg, &mlp, &seeds)))?;
-    to_json(records)
+    let (records, _) = evaluate_mlp_traced(py, mlp_json, options_json, seeds, 0, num_threads)?;
+    Ok(records)
 }
 
-/// Rows of a depth trace: (t, z, target).
-type TraceRows = Vec<(f64, f64, f64)>;
-
-/// One episode of an exported policy from `seed`, natively, with its depth trace: the record
-/// (JSON, the same as `evaluate_mlp`'s for that seed) and the columns `t`, `z`, `target` after
-/// the reset, every `record_every` control steps and at the last step (for plots).
+/// [`evaluate_mlp`] and the depth trace of the first seed's episode from the same run: rows
+/// (t, z, target) after the reset, after every `trace_every`-th control step and after the
+/// last (no rows with `trace_every` = 0).
 #[pyfunction]
-pub fn mlp_trace(
+#[pyo3(signature = (mlp_json, options_json, seeds, trace_every, num_threads=None))]
+pub fn evaluate_mlp_traced(
     py: Python<'_>,
     mlp_json: &str,
     options_json: &str,
-    seed: u64,
-    record_every: usize,
-) -> PyResult<(String, TraceRows)> {
-    if record_every == 0 {
-        return Err(PyValueError::new_err(
-            "invalid value for `record_every`: 0 (must be >= 1)",
-        ));
-    }
+    seeds: Vec<u64>,
+    trace_every: u64,
+    num_threads: Option<usize>,
+) -> PyResult<(Vec<String>, Vec<TraceRow>)> {
     let doc = parse_json("exported policy", mlp_json)?;
     let mlp = Mlp::from_json(&doc).map_err(to_py_err)?;
     let v = parse_json("options", options_json)?;
     let cfg = EnvConfig::from_json(&v).map_err(to_py_err)?;
-    let (record, rows) = py
-        .allow_threads(|| {
-            let mut env = GliderEnv::new(cfg)?;
-            let mut rows = Vec::new();
-            let mut last = (f64::NAN, f64::NAN, f64::NAN);
-            let record = run_mlp_episode_observed(&mut env, &mlp, seed, |e| {
-                let i = e.info();
-                last = (i.t, i.state[glider_env::dynamics::Z], i.target_depth);
-                if e.steps() % record_every as u64 == 0 {
-                    rows.push(last);
-                }
-            })?;
-            if rows.last() != Some(&last) {
-                rows.push(last);
-            }
-            Ok::<_, GliderError>((record, rows))
+    let (records, rows) = py.allow_threads(|| {
+        on_threads(num_threads, || {
+            rollout_mlp_traced(&cfg, &mlp, &seeds, trace_every)
         })
-        .map_err(to_py_err)?;
-    Ok((record.to_json().map_err(to_py_err)?, rows))
+    })?;
+    Ok((to_json(records)?, rows))
 }
 
 /// The actions of an exported policy for a batch of observations (rows), natively: the same

@@ -69,11 +69,12 @@ def _decimate(tr: dict[str, Any], every_s: float) -> dict[str, list[float]]:
     return {k: [float(tr[k][i]) for i in keep] for k in ("t", "z", "target")}
 
 
-def _same_episode(traced: str, record: dict[str, Any], what: str) -> None:
-    """The traced re-run of a track's first seed must be the episode recorded."""
-    if json.loads(traced) != record:
-        raise RuntimeError(f"{what}: the traced episode differs from its record (seed "
-                           f"{record['seed']}); the trace would not show the recorded episode")
+def _trace_columns(rows: list[tuple[float, float, float]]) -> dict[str, list[float]] | None:
+    """(t, z, target) rows of the core's trace as decimated columns (None without rows)."""
+    if not rows:
+        return None
+    cols = {k: [row[i] for row in rows] for i, k in enumerate(("t", "z", "target"))}
+    return _decimate(cols, TRACE_EVERY_S)
 
 
 def reference_records(
@@ -81,19 +82,12 @@ def reference_records(
 ) -> tuple[list[dict[str, Any]], dict[str, list[float]] | None]:
     """Records of the registered controller `name` (natively, in parallel: `_core.
     evaluate_reference`, at its own rate) in the env of `options`, one per seed; with `trace`,
-    also the (t, z, target) trace of the first seed every `TRACE_EVERY_S`."""
+    also the (t, z, target) trace of the first seed every `TRACE_EVERY_S`, from the same run."""
     opts = options_json(**options)
-    recs = [json.loads(r) for r in _core.evaluate_reference(name, "{}", opts,
-                                                              [int(s) for s in seeds])]
-    tr = None
-    if trace and recs:
-        limits = tuple(_core.GliderCore(opts).u1_limits)
-        policy = _core.ReferencePolicy(name, "{}", limits)
-        dt = float(options.get("physics_dt") or 0.01)
-        ep = _core.rollout(policy, opts, [int(seeds[0])], max(1, round(TRACE_EVERY_S / dt)))[0]
-        _same_episode(ep["record"], recs[0], f"controller {name}")
-        tr = _decimate(ep["trajectory"], TRACE_EVERY_S)
-    return recs, tr
+    dt = float(options.get("physics_dt") or 0.01)
+    every = max(1, round(TRACE_EVERY_S / dt)) if trace else 0
+    raw, rows = _core.evaluate_reference_traced(name, "{}", opts, [int(s) for s in seeds], every)
+    return [json.loads(r) for r in raw], _trace_columns(rows)
 
 
 def _check_policy_env(policy: Any, options_json_text: str) -> None:
@@ -109,24 +103,17 @@ def mlp_records(
 ) -> tuple[list[dict[str, Any]], dict[str, list[float]] | None]:
     """Records of an exported policy (`mlp_json`, the text of its file; `policy` its loaded
     form, for the error naming the file) run natively (`_core.evaluate_mlp`: in parallel, no
-    Python per control step), one per seed; with `trace`, also the first seed's trace (that
-    episode re-run natively with its trace, `_core.mlp_trace`, checked to be the same)."""
+    Python per control step), one per seed; with `trace`, also the first seed's trace from the
+    same run (`_core.evaluate_mlp_traced`)."""
     opts = options_json(**options)
     _check_policy_env(policy, opts)
+    dt = float(options.get("control_dt") or 1.0)
+    every = max(1, round(TRACE_EVERY_S / dt)) if trace else 0
     try:
-        raw = _core.evaluate_mlp(mlp_json, opts, [int(s) for s in seeds])
+        raw, rows = _core.evaluate_mlp_traced(mlp_json, opts, [int(s) for s in seeds], every)
     except ValueError as e:
         raise ValueError(f"{what}: {e}") from None
-    recs = [json.loads(r) for r in raw]
-    tr = None
-    if trace and recs:
-        dt = float(options.get("control_dt") or 1.0)
-        traced, rows = _core.mlp_trace(mlp_json, opts, int(seeds[0]),
-                                       max(1, round(TRACE_EVERY_S / dt)))
-        _same_episode(traced, recs[0], what)
-        cols = {k: [row[i] for row in rows] for i, k in enumerate(("t", "z", "target"))}
-        tr = _decimate(cols, TRACE_EVERY_S)
-    return recs, tr
+    return [json.loads(r) for r in raw], _trace_columns(rows)
 
 
 def run_lockstep(

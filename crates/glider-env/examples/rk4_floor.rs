@@ -16,7 +16,7 @@
 use std::hint::black_box;
 use std::time::Instant;
 
-use glider_env::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES, THETA, Z};
+use glider_env::dynamics::{rk4_lanes, LaneParams, LaneStep, LaneWork, LANES, THETA, Z};
 use glider_env::rollout::ReferencePolicy;
 use glider_env::{Drag, FloatingSurface, GliderParams};
 use rayon::prelude::*;
@@ -49,6 +49,7 @@ fn main() {
     let params = LaneParams::from_fn(|_| p);
     let run = |k: u64| {
         let mut st = LaneStep::default();
+        let mut work = LaneWork::default();
         for l in 0..LANES {
             st.y[Z][l] = 50.0 + (k as usize * LANES + l) as f64 * 1e-3;
         }
@@ -70,7 +71,7 @@ fn main() {
                 st.s0[l] = s;
                 st.c0[l] = c;
             }
-            rk4_lanes(&params, Drag::Signed, surface, &mut st, 0.01);
+            rk4_lanes(&params, Drag::Signed, surface, &mut st, &mut work, 0.01);
         }
         black_box(st.y[Z][0])
     };

@@ -210,6 +210,14 @@ pub struct LaneStep {
     pub c0: Lane,
 }
 
+/// Working memory of [`rk4_lanes`] (the stages' slopes and states), kept by the caller so that
+/// a step neither zeroes nor copies it.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct LaneWork {
+    k: [[Lane; 6]; 4],
+    y_stage: [Lane; 6],
+}
+
 /// One RK4 step of size `h` of eq. (5) for every lane of `st`, in place: lane by lane the same
 /// operations in the same order as [`Glider::rk4_step`] (a test checks the bits).
 #[inline(always)]
@@ -218,13 +226,14 @@ pub fn rk4_lanes(
     drag: Drag,
     surface: Option<FloatingSurface>,
     st: &mut LaneStep,
+    work: &mut LaneWork,
     h: f64,
 ) {
     match (drag, surface) {
-        (Drag::Paper, None) => rk4_lanes_model::<false, false>(p, None, st, h),
-        (Drag::Paper, Some(f)) => rk4_lanes_model::<false, true>(p, Some(f), st, h),
-        (Drag::Signed, None) => rk4_lanes_model::<true, false>(p, None, st, h),
-        (Drag::Signed, Some(f)) => rk4_lanes_model::<true, true>(p, Some(f), st, h),
+        (Drag::Paper, None) => rk4_lanes_model::<false, false>(p, None, st, work, h),
+        (Drag::Paper, Some(f)) => rk4_lanes_model::<false, true>(p, Some(f), st, work, h),
+        (Drag::Signed, None) => rk4_lanes_model::<true, false>(p, None, st, work, h),
+        (Drag::Signed, Some(f)) => rk4_lanes_model::<true, true>(p, Some(f), st, work, h),
     }
 }
 
@@ -303,16 +312,14 @@ fn rhs_lanes<const SIGNED: bool, const FLOAT: bool>(
     }
 }
 
-/// y + k·a, lane by lane (nalgebra's `y + k * a` for each lane).
+/// out = y + k·a, lane by lane (nalgebra's `y + k * a` for each lane).
 #[inline(always)]
-fn lanes_axpy(y: &[Lane; 6], k: &[Lane; 6], a: f64) -> [Lane; 6] {
-    let mut o = [[0.0; LANES]; 6];
+fn lanes_axpy(y: &[Lane; 6], k: &[Lane; 6], a: f64, out: &mut [Lane; 6]) {
     for i in 0..6 {
         for l in 0..LANES {
-            o[i][l] = y[i][l] + k[i][l] * a;
+            out[i][l] = y[i][l] + k[i][l] * a;
         }
     }
-    o
 }
 
 /// sin, cos of the stage angle `th` from θ's (the scalar step's `sc`: Taylor series of δ when
@@ -348,25 +355,23 @@ fn rk4_lanes_model<const SIGNED: bool, const FLOAT: bool>(
     p: &LaneParams,
     surface: Option<FloatingSurface>,
     st: &mut LaneStep,
+    work: &mut LaneWork,
     h: f64,
 ) {
-    let y = st.y;
-    let theta = y[THETA];
-    let mut k1 = [[0.0; LANES]; 6];
-    let mut k2 = [[0.0; LANES]; 6];
-    let mut k3 = [[0.0; LANES]; 6];
-    let mut k4 = [[0.0; LANES]; 6];
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[0], &y, &st.s0, &st.c0, &mut k1);
-    let y2 = lanes_axpy(&y, &k1, 0.5 * h);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y2[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], &y2, &s, &c, &mut k2);
-    let y3 = lanes_axpy(&y, &k2, 0.5 * h);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y3[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], &y3, &s, &c, &mut k3);
-    let y4 = lanes_axpy(&y, &k3, h);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &y4[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[2], &y4, &s, &c, &mut k4);
+    let LaneWork { k, y_stage: ys } = work;
+    let theta = st.y[THETA];
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[0], &st.y, &st.s0, &st.c0, &mut k[0]);
+    lanes_axpy(&st.y, &k[0], 0.5 * h, ys);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], ys, &s, &c, &mut k[1]);
+    lanes_axpy(&st.y, &k[1], 0.5 * h, ys);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], ys, &s, &c, &mut k[2]);
+    lanes_axpy(&st.y, &k[2], h, ys);
+    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
+    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[2], ys, &s, &c, &mut k[3]);
     let h6 = h / 6.0;
+    let [k1, k2, k3, k4] = &*k;
     for i in 0..6 {
         for l in 0..LANES {
             // nalgebra's `y += (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)`, element by element

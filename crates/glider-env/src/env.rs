@@ -822,8 +822,9 @@ impl GliderEnv {
             y[U],
             y[W],
         ];
-        for (i, o) in self.obs.iter_mut().enumerate() {
-            *o = raw[i].clamp(self.obs_low[i], self.obs_high[i]);
+        let bounds = self.obs_low.iter().zip(&self.obs_high);
+        for ((o, v), (lo, hi)) in self.obs.iter_mut().zip(raw).zip(bounds) {
+            *o = v.clamp(*lo, *hi);
         }
     }
 

@@ -6,7 +6,7 @@
 //! single env gives (tests below, and in `rollout` and `mlp`); which episodes share a group,
 //! and how many, changes nothing.
 
-use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LANES, Z};
+use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LaneWork, LANES, Z};
 use crate::env::{GliderEnv, Substep, Termination};
 use crate::error::Result;
 
@@ -109,6 +109,7 @@ pub(crate) fn run_lanes<P: LanePolicy>(
     let mut action = vec![0.0; proto.action_dim()];
     let mut commands = [(0.0, None); LANES];
     let mut st = LaneStep::default();
+    let mut work = LaneWork::default();
     let mut begun: [Option<Substep>; LANES] = [None; LANES];
     while active.iter().any(|&a| a) {
         for l in 0..n {
@@ -132,7 +133,7 @@ pub(crate) fn run_lanes<P: LanePolicy>(
                     begun[l] = Some(sub);
                 }
             }
-            rk4_lanes(&params, drag, surface, &mut st, dt);
+            rk4_lanes(&params, drag, surface, &mut st, &mut work, dt);
             for l in 0..n {
                 if let Some(sub) = begun[l].take() {
                     envs[l].set_lane_state(&st, l);

@@ -335,4 +335,32 @@ mod tests {
         let (_, none) = rollout_mlp_traced(&cfg, &mlp, &[3], 0).unwrap();
         assert!(none.is_empty());
     }
+
+    /// A policy whose action overflows to infinity gets the single env's error, naming it,
+    /// from the lanes too (and nothing is returned for the group).
+    #[test]
+    fn a_non_finite_action_is_an_error_in_lanes() {
+        let cfg = EnvConfig::from_json(&v1(json!({"base": "random", "duration_s": 60.0}))).unwrap();
+        let d = GliderEnv::new(cfg.clone()).unwrap().obs_dim();
+        let doc = json!({
+            "format": crate::mlp::FORMAT, "format_version": 1, "name": "overflow", "algo": "ppo",
+            "observation_space": {"shape": [d], "low": vec![-1e9; d], "high": vec![1e9; d]},
+            "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
+            "network": {"obs_scale": null, "obs_normalization": null, "output": "rescale",
+                        "layers": [{"weight": [vec![1e308; d]], "bias": [0.0],
+                                    "activation": "identity"}]},
+        });
+        let mlp = Mlp::from_json(&doc).unwrap();
+        let single = run_mlp_episode(&mut GliderEnv::new(cfg.clone()).unwrap(), &mlp, 1)
+            .unwrap_err()
+            .to_string();
+        let lanes = rollout_mlp(&cfg, &mlp, &[1, 2, 3, 4])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            lanes.contains("overflow") && lanes.contains("non-finite"),
+            "{lanes}"
+        );
+        assert_eq!(lanes, single);
+    }
 }

@@ -23,6 +23,17 @@ ERROR_RANGE_M = 2.0
 MARGINS_IN = (1.0, 0.15, 0.7, 0.4)
 
 
+def _log_y(ax: Any) -> None:
+    """A log-scale y axis labelled in plain numbers (1, 10, 100, 0.5, ...): matplotlib's
+    default 10^k labels go through its mathtext parser, most of a log axis's drawing time."""
+    from matplotlib.ticker import FuncFormatter
+
+    ax.set_yscale("log")
+    plain = FuncFormatter(lambda v, _pos: f"{v:g}")
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(FuncFormatter(lambda _v, _pos: ""))
+
+
 def _failed_text(records: list[dict[str, Any]]) -> str:
     n = len(records)
     k = sum(r["terminated"] for r in records)
@@ -93,7 +104,7 @@ def _write_plots(
     ax.set(ylabel="score: J / reference's J\n(geometric mean over tracks)",
            title=f"{suite.name}: score, lower is better (reference {ref} = 1, dashed)")
     if vals and all(math.isfinite(v) and v > 0 for v in vals) and max(vals) / min(vals) > 20:
-        ax.set_yscale("log")
+        _log_y(ax)
         ax.set_ylabel(ax.get_ylabel() + ", log scale")
     save(fig, "score.png")
 
@@ -125,7 +136,7 @@ def _write_plots(
         lo = min(min(d) for d in data)
         hi = max(max(d) for d in data)
         if lo > 0 and hi / lo > 50:
-            ax.set_yscale("log")
+            _log_y(ax)
             ax.set_ylabel("episode cost J (kJ-equivalents, log scale)")
         save(fig, f"cost_{t.name}.png")
 

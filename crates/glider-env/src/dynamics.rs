@@ -24,6 +24,58 @@ pub trait Dynamics {
     fn rhs(&self, t: f64, y: &State, dy: &mut State);
 }
 
+/// Eq. (5)'s right-hand side (ẋ, ż, θ̇, q̇, u̇, ẇ) at pitch rate `q` and body velocities
+/// `u`, `w`, given sin θ and cos θ, the net buoyancy `m_b` (U1, the disturbance and the floating
+/// surface's share) and the moving-mass offset `r_p1` = U2: the one formula both the single
+/// RK4 step and the lanes evaluate.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn eq5<const SIGNED: bool>(
+    p: &GliderParams,
+    q: f64,
+    u: f64,
+    w: f64,
+    s: f64,
+    c: f64,
+    m_b: f64,
+    r_p1: f64,
+) -> [f64; 6] {
+    let uw = u * w;
+    let uu = u * u;
+    // Drag and lift: eq. (5)'s u² and u·w, or odd in u (u|u|, |u|·w) with signed drag;
+    // for u ≥ 0 the two are the same numbers. The Munk moment (u·w) and the pitch
+    // damping (q·u²) already have the right sign both ways.
+    let ua = if SIGNED { u.abs() } else { u };
+    let u_ua = u * ua;
+    let ua_w = ua * w;
+    [
+        u * c + w * s,
+        w * c - u * s,
+        q,
+        ((p.m_f3 - p.m_f1 + p.k_m) * uw
+            - m_b * p.r_b1 * p.g * c
+            - p.m_p * p.g * (r_p1 * c + p.r_p * s)
+            + p.k_m0 * u_ua
+            + p.k_q * q * uu)
+            / p.i_f2,
+        (-p.k_d0 * u_ua + p.k_l0 * ua_w - m_b * p.g * s) / p.m_f1,
+        (-p.k_l0 * u_ua - (p.k_l + p.k_d0) * ua_w + m_b * p.g * c) / p.m_f3,
+    ]
+}
+
+/// Below this |δ| an RK4 stage's sin/cos of θ + δ come from θ's by [`sin_cos_shifted`].
+const STAGE_TAYLOR_MAX: f64 = 1e-3;
+
+/// sin(θ + δ), cos(θ + δ) from s0 = sin θ, c0 = cos θ by the addition formulas with Taylor
+/// series of sin δ and cos δ (truncation below 1e-22 for |δ| ≤ [`STAGE_TAYLOR_MAX`]).
+#[inline(always)]
+fn sin_cos_shifted(s0: f64, c0: f64, d: f64) -> (f64, f64) {
+    let d2 = d * d;
+    let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
+    let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
+    (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+}
+
 /// Eq. (5) with its inputs held over one integration step: the applied net buoyancy U1 (kg),
 /// the moving-mass offset U2 = r_p1 (m), and the disturbance d(t) added to m_b; with the model
 /// options of docs/model.md (`drag`, and the floating surface when it is on).
@@ -62,26 +114,10 @@ impl<D: Fn(f64) -> f64> Glider<'_, D> {
                 }
             }
         }
-        let r_p1 = self.u2;
-        let uw = u * w;
-        let uu = u * u;
-        // Drag and lift: eq. (5)'s u² and u·w, or odd in u (u|u|, |u|·w) with signed drag;
-        // for u ≥ 0 the two are the same numbers. The Munk moment (u·w) and the pitch
-        // damping (q·u²) already have the right sign both ways.
-        let ua = if SIGNED { u.abs() } else { u };
-        let u_ua = u * ua;
-        let ua_w = ua * w;
-        dy[X] = u * c + w * s;
-        dy[Z] = zdot;
-        dy[THETA] = q;
-        dy[Q] = ((p.m_f3 - p.m_f1 + p.k_m) * uw
-            - m_b * p.r_b1 * p.g * c
-            - p.m_p * p.g * (r_p1 * c + p.r_p * s)
-            + p.k_m0 * u_ua
-            + p.k_q * q * uu)
-            / p.i_f2;
-        dy[U] = (-p.k_d0 * u_ua + p.k_l0 * ua_w - m_b * p.g * s) / p.m_f1;
-        dy[W] = (-p.k_l0 * u_ua - (p.k_l + p.k_d0) * ua_w + m_b * p.g * c) / p.m_f3;
+        let d = eq5::<SIGNED>(p, q, u, w, s, c, m_b, self.u2);
+        for (i, v) in d.into_iter().enumerate() {
+            dy[i] = v;
+        }
     }
 
     /// One RK4 step of eq. (5), the same arithmetic as [`rk4_step`] except that the stages'
@@ -119,11 +155,8 @@ impl<D: Fn(f64) -> f64> Glider<'_, D> {
         let theta = y[THETA];
         let sc = |th: f64| -> (f64, f64) {
             let d = th - theta;
-            if d.abs() <= 1e-3 {
-                let d2 = d * d;
-                let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
-                let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-                (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
+            if d.abs() <= STAGE_TAYLOR_MAX {
+                sin_cos_shifted(s0, c0, d)
             } else {
                 th.sin_cos()
             }
@@ -174,6 +207,26 @@ pub struct LaneParams {
 }
 
 impl LaneParams {
+    /// Lane `l`'s parameters.
+    #[inline(always)]
+    pub fn lane(&self, l: usize) -> GliderParams {
+        GliderParams {
+            m_f1: self.m_f1[l],
+            m_f3: self.m_f3[l],
+            i_f2: self.i_f2[l],
+            k_m: self.k_m[l],
+            k_m0: self.k_m0[l],
+            k_q: self.k_q[l],
+            k_d0: self.k_d0[l],
+            k_l0: self.k_l0[l],
+            k_l: self.k_l[l],
+            m_p: self.m_p[l],
+            r_p: self.r_p[l],
+            r_b1: self.r_b1[l],
+            g: self.g[l],
+        }
+    }
+
     /// Lane `l` gets `params(l)`.
     pub fn from_fn(params: impl Fn(usize) -> GliderParams) -> Self {
         let ps: [GliderParams; LANES] = std::array::from_fn(params);
@@ -229,61 +282,60 @@ pub fn rk4_lanes(
     work: &mut LaneWork,
     h: f64,
 ) {
-    match (drag, surface) {
-        (Drag::Paper, None) => rk4_lanes_model::<false, false>(p, None, st, work, h),
-        (Drag::Paper, Some(f)) => rk4_lanes_model::<false, true>(p, Some(f), st, work, h),
-        (Drag::Signed, None) => rk4_lanes_model::<true, false>(p, None, st, work, h),
-        (Drag::Signed, Some(f)) => rk4_lanes_model::<true, true>(p, Some(f), st, work, h),
+    match drag {
+        Drag::Paper => rk4_lanes_model::<false>(p, surface, st, work, h),
+        Drag::Signed => rk4_lanes_model::<true>(p, surface, st, work, h),
     }
 }
 
-/// [`rhs_lanes`] with the floating surface only when a lane is within its zone (below it the
-/// surface adds nothing: the same numbers, and the loop without it is cheaper).
+/// The inputs of one RK4 stage in every lane: d(t) at the stage time, the stage state, and
+/// its sin θ, cos θ.
+struct LaneStage<'a> {
+    d: &'a Lane,
+    y: &'a [Lane; 6],
+    s: &'a Lane,
+    c: &'a Lane,
+}
+
+/// Eq. (5) in every lane ([`eq5`] lane by lane), with the floating surface only when some lane
+/// is within its zone (below it the surface adds nothing: the same numbers, and the loop
+/// without it is cheaper).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rhs_lanes_stage<const SIGNED: bool, const FLOAT: bool>(
+fn rhs_lanes<const SIGNED: bool>(
     p: &LaneParams,
     surface: Option<FloatingSurface>,
     st: &LaneStep,
-    d: &Lane,
-    y: &[Lane; 6],
-    s: &Lane,
-    c: &Lane,
+    at: LaneStage<'_>,
     dy: &mut [Lane; 6],
 ) {
-    let near = FLOAT
-        && surface.is_some_and(|f| {
-            let zone = f.zone_bottom_m();
-            y[Z].iter().fold(false, |any, &z| any | (z < zone))
-        });
-    if near {
-        rhs_lanes::<SIGNED, true>(p, surface, st, d, y, s, c, dy);
-    } else {
-        rhs_lanes::<SIGNED, false>(p, None, st, d, y, s, c, dy);
+    let near = surface.filter(|f| {
+        let zone = f.zone_bottom_m();
+        at.y[Z].iter().fold(false, |any, &z| any | (z < zone))
+    });
+    match near {
+        Some(f) => rhs_lanes_loop::<SIGNED, true>(p, Some(f), st, at, dy),
+        None => rhs_lanes_loop::<SIGNED, false>(p, None, st, at, dy),
     }
 }
 
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn rhs_lanes<const SIGNED: bool, const FLOAT: bool>(
+fn rhs_lanes_loop<const SIGNED: bool, const FLOAT: bool>(
     p: &LaneParams,
     surface: Option<FloatingSurface>,
     st: &LaneStep,
-    d: &Lane,
-    y: &[Lane; 6],
-    s: &Lane,
-    c: &Lane,
+    at: LaneStage<'_>,
     dy: &mut [Lane; 6],
 ) {
+    let LaneStage { d, y, s, c } = at;
     for l in 0..LANES {
+        let pl = p.lane(l);
         let (q, u, w) = (y[Q][l], y[U][l], y[W][l]);
         let (s, c) = (s[l], c[l]);
-        let zdot = w * c - u * s;
         let mut m_b = st.u1[l] + d[l];
         if FLOAT {
             if let Some(f) = &surface {
                 // computed in every lane and selected, so that the loop has no branch
-                let added = m_b + f.added_mass_kg(y[Z][l], zdot, p.g[l]);
+                let added = m_b + f.added_mass_kg(y[Z][l], w * c - u * s, pl.g);
                 m_b = if y[Z][l] < f.zone_bottom_m() {
                     added
                 } else {
@@ -291,24 +343,10 @@ fn rhs_lanes<const SIGNED: bool, const FLOAT: bool>(
                 };
             }
         }
-        let r_p1 = st.u2[l];
-        let uw = u * w;
-        let uu = u * u;
-        let ua = if SIGNED { u.abs() } else { u };
-        let u_ua = u * ua;
-        let ua_w = ua * w;
-        let g = p.g[l];
-        dy[X][l] = u * c + w * s;
-        dy[Z][l] = zdot;
-        dy[THETA][l] = q;
-        dy[Q][l] = ((p.m_f3[l] - p.m_f1[l] + p.k_m[l]) * uw
-            - m_b * p.r_b1[l] * g * c
-            - p.m_p[l] * g * (r_p1 * c + p.r_p[l] * s)
-            + p.k_m0[l] * u_ua
-            + p.k_q[l] * q * uu)
-            / p.i_f2[l];
-        dy[U][l] = (-p.k_d0[l] * u_ua + p.k_l0[l] * ua_w - m_b * g * s) / p.m_f1[l];
-        dy[W][l] = (-p.k_l0[l] * u_ua - (p.k_l[l] + p.k_d0[l]) * ua_w + m_b * g * c) / p.m_f3[l];
+        let k = eq5::<SIGNED>(&pl, q, u, w, s, c, m_b, st.u2[l]);
+        for (i, v) in k.into_iter().enumerate() {
+            dy[i][l] = v;
+        }
     }
 }
 
@@ -330,18 +368,14 @@ fn lanes_stage_trig(theta: &Lane, s0: &Lane, c0: &Lane, th: &Lane) -> (Lane, Lan
     let mut slow = false;
     for l in 0..LANES {
         let d = th[l] - theta[l];
-        let fast = d.abs() <= 1e-3;
+        let fast = d.abs() <= STAGE_TAYLOR_MAX;
         slow |= !fast;
-        let d2 = d * d;
-        let sd = d * (1.0 - d2 * (1.0 / 6.0) * (1.0 - d2 * (1.0 / 20.0)));
-        let cd = 1.0 - d2 * 0.5 * (1.0 - d2 * (1.0 / 12.0) * (1.0 - d2 * (1.0 / 30.0)));
-        s[l] = s0[l] * cd + c0[l] * sd;
-        c[l] = c0[l] * cd - s0[l] * sd;
+        (s[l], c[l]) = sin_cos_shifted(s0[l], c0[l], d);
     }
     if slow {
         for l in 0..LANES {
             // "not ≤" rather than ">": a NaN δ takes sin_cos, as in the scalar step
-            let fast = (th[l] - theta[l]).abs() <= 1e-3;
+            let fast = (th[l] - theta[l]).abs() <= STAGE_TAYLOR_MAX;
             if !fast {
                 (s[l], c[l]) = th[l].sin_cos();
             }
@@ -351,7 +385,7 @@ fn lanes_stage_trig(theta: &Lane, s0: &Lane, c0: &Lane, th: &Lane) -> (Lane, Lan
 }
 
 #[inline(always)]
-fn rk4_lanes_model<const SIGNED: bool, const FLOAT: bool>(
+fn rk4_lanes_model<const SIGNED: bool>(
     p: &LaneParams,
     surface: Option<FloatingSurface>,
     st: &mut LaneStep,
@@ -360,16 +394,40 @@ fn rk4_lanes_model<const SIGNED: bool, const FLOAT: bool>(
 ) {
     let LaneWork { k, y_stage: ys } = work;
     let theta = st.y[THETA];
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[0], &st.y, &st.s0, &st.c0, &mut k[0]);
+    let at = LaneStage {
+        d: &st.d[0],
+        y: &st.y,
+        s: &st.s0,
+        c: &st.c0,
+    };
+    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[0]);
     lanes_axpy(&st.y, &k[0], 0.5 * h, ys);
     let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], ys, &s, &c, &mut k[1]);
+    let at = LaneStage {
+        d: &st.d[1],
+        y: ys,
+        s: &s,
+        c: &c,
+    };
+    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[1]);
     lanes_axpy(&st.y, &k[1], 0.5 * h, ys);
     let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[1], ys, &s, &c, &mut k[2]);
+    let at = LaneStage {
+        d: &st.d[1],
+        y: ys,
+        s: &s,
+        c: &c,
+    };
+    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[2]);
     lanes_axpy(&st.y, &k[2], h, ys);
     let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    rhs_lanes_stage::<SIGNED, FLOAT>(p, surface, st, &st.d[2], ys, &s, &c, &mut k[3]);
+    let at = LaneStage {
+        d: &st.d[2],
+        y: ys,
+        s: &s,
+        c: &c,
+    };
+    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[3]);
     let h6 = h / 6.0;
     let [k1, k2, k3, k4] = &*k;
     for i in 0..6 {

@@ -9,6 +9,7 @@
 use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LaneWork, LANES, Z};
 use crate::env::{GliderEnv, Substep, Termination};
 use crate::error::Result;
+use rayon::prelude::*;
 
 /// A row of a depth trace: (t, z, target depth).
 pub type TraceRow = (f64, f64, f64);
@@ -48,6 +49,37 @@ pub(crate) trait LanePolicy: Clone {
     fn reset(&mut self);
     /// The action for `env`'s current observation, into `action` (the env's action length).
     fn act(&mut self, env: &GliderEnv, action: &mut [f64]) -> Result<()>;
+}
+
+/// Every seed's episode in groups of [`LANES`] in parallel (rayon), each finished env turned
+/// into a result by `finish`; results in the order of `seeds`, with the first seed's depth trace
+/// ([`run_lanes`]'s, every `trace_every` steps).
+pub(crate) fn rollout_lanes<P: LanePolicy + Sync, T: Send>(
+    proto: &GliderEnv,
+    policy: &P,
+    seeds: &[u64],
+    trace_every: u64,
+    finish: impl Fn(&GliderEnv) -> Result<T> + Sync,
+) -> Result<(Vec<T>, Vec<TraceRow>)> {
+    let groups = seeds
+        .par_chunks(LANES)
+        .enumerate()
+        .map(|(k, group)| {
+            let every = if k == 0 { trace_every } else { 0 };
+            let (envs, rows) = run_lanes(proto, policy, group, every)?;
+            let results = envs.iter().map(&finish).collect::<Result<Vec<_>>>()?;
+            Ok((results, rows))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let mut trace = Vec::new();
+    let mut results = Vec::with_capacity(seeds.len());
+    for (k, (group, rows)) in groups.into_iter().enumerate() {
+        if k == 0 {
+            trace = rows;
+        }
+        results.extend(group);
+    }
+    Ok((results, trace))
 }
 
 /// Run one episode per seed (at most [`LANES`]) of a clone of `policy` in a clone of `proto`

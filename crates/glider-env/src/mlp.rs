@@ -14,16 +14,14 @@
 //! differently, so the two agree to rounding, not bit for bit (tests/test_records.py measures
 //! the difference).
 
-use rayon::prelude::*;
 use serde::Deserialize;
 use serde_json::Value;
 
 use crate::config::EnvConfig;
-use crate::dynamics::LANES;
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
-use crate::lanes::{run_lanes, LanePolicy, TraceRow};
+use crate::lanes::{rollout_lanes, LanePolicy, TraceRow};
 
 pub const FORMAT: &str = "glider-gym-policy";
 pub const FORMAT_VERSION: u64 = 1;
@@ -426,28 +424,9 @@ pub fn rollout_mlp_traced(
         mlp,
         scratch: mlp.scratch(),
     };
-    let groups = seeds
-        .par_chunks(LANES)
-        .enumerate()
-        .map(|(k, group)| {
-            let every = if k == 0 { trace_every } else { 0 };
-            let (envs, rows) = run_lanes(&proto, &actor, group, every)?;
-            let records = envs
-                .iter()
-                .map(|env| EpisodeRecord::from_env(env, false))
-                .collect::<Result<Vec<_>>>()?;
-            Ok((records, rows))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut trace = Vec::new();
-    let mut records = Vec::with_capacity(seeds.len());
-    for (k, (group, rows)) in groups.into_iter().enumerate() {
-        if k == 0 {
-            trace = rows;
-        }
-        records.extend(group);
-    }
-    Ok((records, trace))
+    rollout_lanes(&proto, &actor, seeds, trace_every, |env| {
+        EpisodeRecord::from_env(env, false)
+    })
 }
 
 /// An exported policy as a lane policy (its own scratch buffers), with

@@ -7,11 +7,11 @@ use serde::{Deserialize, Serialize};
 use serde_json::Value;
 
 use crate::config::{ActionMode, EnvConfig};
-use crate::dynamics::{LANES, Q, THETA, U, W, X, Z};
+use crate::dynamics::{Q, THETA, U, W, X, Z};
 use crate::env::GliderEnv;
 use crate::episode::EpisodeRecord;
 use crate::error::{GliderError, Result};
-use crate::lanes::{run_lanes, LanePolicy, TraceRow};
+use crate::lanes::{rollout_lanes, LanePolicy, TraceRow};
 use crate::metrics::EpisodeMetrics;
 
 /// A depth controller as a policy: observation → normalised buoyancy action.
@@ -249,7 +249,7 @@ fn lane_result(env: &GliderEnv) -> Result<EpisodeResult> {
     })
 }
 
-/// [`rollout`] without trajectories ([`LANES`] episodes at a time), with the depth trace of the
+/// [`rollout`] without trajectories ([`LANES`](crate::dynamics::LANES) episodes at a time), with the depth trace of the
 /// first seed's episode from the same run: (t, z, target) after the reset, after every
 /// `trace_every`-th step and after the last (none with `trace_every` = 0).
 pub fn rollout_traced(
@@ -258,32 +258,13 @@ pub fn rollout_traced(
     seeds: &[u64],
     trace_every: u64,
 ) -> Result<(Vec<EpisodeResult>, Vec<TraceRow>)> {
-    let cfg = reference_config(cfg)?;
-    let proto = GliderEnv::new(cfg)?;
-    let groups = seeds
-        .par_chunks(LANES)
-        .enumerate()
-        .map(|(k, group)| {
-            let every = if k == 0 { trace_every } else { 0 };
-            let (envs, rows) = run_lanes(&proto, policy, group, every)?;
-            let results = envs.iter().map(lane_result).collect::<Result<Vec<_>>>()?;
-            Ok((results, rows))
-        })
-        .collect::<Result<Vec<_>>>()?;
-    let mut trace = Vec::new();
-    let mut results = Vec::with_capacity(seeds.len());
-    for (k, (group, rows)) in groups.into_iter().enumerate() {
-        if k == 0 {
-            trace = rows;
-        }
-        results.extend(group);
-    }
-    Ok((results, trace))
+    let proto = GliderEnv::new(reference_config(cfg)?)?;
+    rollout_lanes(&proto, policy, seeds, trace_every, lane_result)
 }
 
 /// Roll `policy` out over `seeds` in parallel (rayon), one fresh env per episode.
 /// Results are in the order of `seeds` and do not depend on the number of threads. Without a
-/// trajectory (`record_every = 0`) the episodes run [`LANES`] at a time (`run_lanes`: the
+/// trajectory (`record_every = 0`) the episodes run [`LANES`](crate::dynamics::LANES) at a time (`run_lanes`: the
 /// same numbers as [`run_episode`], bit for bit, faster).
 pub fn rollout(
     cfg: &EnvConfig,

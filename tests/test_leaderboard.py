@@ -570,3 +570,73 @@ def test_shipped_baselines_fail_at_most_5_percent_of_any_standard_v1_track():
             failed = sum(r["terminated"] for r in recs)
             assert failed <= 0.05 * len(recs), (name, track.name, failed)
             assert failed == published["tracks"][track.name]["failures"], (name, track.name)
+
+
+def test_plot_worker_draws_the_pngs_this_process_draws(tiny_run, tmp_path):
+    """The trace figures come from the second process (or from this one if it fails) byte for
+    byte as this process draws them, and the CLI's run wrote the same files."""
+    from glider_gym.leaderboard import plots
+
+    suite = load_suite(TINY)
+    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
+                              suite.reference)
+    results = lb.collect(suite, ents, list(suite.tracks), lb.ResultsDir(tiny_run, suite),
+                         progress=False)  # the stored records: nothing runs
+    board = lb.summarise(suite, ents, results)
+    dirs = {k: tmp_path / k for k in ("here", "worker", "dead_worker")}
+    for d in dirs.values():
+        d.mkdir()
+    names = plots.write_plots(suite, ents, results, board, dirs["here"])
+    worker = plots.PlotWorker.start(min_cpus=1)
+    assert worker is not None
+    try:
+        answer = worker.render(plots.trace_data(suite, results, board))
+    finally:
+        worker.close()
+    assert answer is not None and [n for n, _ in answer] == ["depth_traces.png",
+                                                             "error_traces.png"]
+    worker = plots.PlotWorker.start(min_cpus=1)
+    assert worker is not None
+    try:
+        assert plots.write_plots(suite, ents, results, board, dirs["worker"],
+                                 worker=worker) == names
+    finally:
+        worker.close()
+    dead = plots.PlotWorker.start(min_cpus=1)
+    assert dead is not None
+    dead.close()  # killed before it is asked: its figures are drawn here instead
+    assert dead.render(plots.trace_data(suite, results, board)) is None
+    assert plots.write_plots(suite, ents, results, board, dirs["dead_worker"],
+                             worker=dead) == names
+    assert "depth_traces.png" in names and "score.png" in names
+    for n in names:
+        here = (dirs["here"] / n).read_bytes()
+        assert dict(answer).get(n, here) == here, n
+        assert (dirs["worker"] / n).read_bytes() == here, n
+        assert (dirs["dead_worker"] / n).read_bytes() == here, n
+        assert (tiny_run / n).read_bytes() == here, n
+
+
+def test_collect_returns_results_in_entry_and_track_order_not_completion(monkeypatch):
+    """Native chunks finish in any order (two run at once): the results, and so episodes.csv,
+    are in the order of the entries and tracks anyway."""
+    from glider_gym.leaderboard import run
+
+    real = run._execute
+
+    def backwards(jobs, backend, address, workers, on_done):
+        done = []
+        real(jobs, backend, address, workers, lambda job, recs: done.append((job, recs)))
+        for job, recs in reversed(done):
+            on_done(job, recs)
+
+    monkeypatch.setattr(run, "_execute", backwards)
+    suite = load_suite(TINY)
+    ents = lb.resolve_entries(["pid"], suite.reference)
+    results = lb.collect(suite, ents, list(suite.tracks), None, progress=False)
+    assert list(results) == [e.name for e in ents] and len(ents) == 2
+    for name in results:
+        assert list(results[name]) == [t.name for t in suite.tracks]
+    rows = lb.episodes_csv(results).splitlines()[1:]
+    pairs = list(dict.fromkeys(tuple(r.split(",")[:2]) for r in rows))
+    assert pairs == [(e.name, t.name) for e in ents for t in suite.tracks]

@@ -85,13 +85,38 @@ impl Activation {
     }
 }
 
+/// Outputs of a layer computed together (see [`Layer::blocks`]).
+const BLOCK: usize = 16;
+
 #[derive(Debug, Clone)]
 struct Layer {
-    /// Row-major `[out][in]`.
-    weight: Vec<f64>,
+    /// The weights by blocks of [`BLOCK`] output rows, each block input-major: element
+    /// `(b·inputs + i)·BLOCK + k` is W[b·BLOCK + k][i] (zero past the last row). One input's
+    /// weights for a block's rows are contiguous, so the rows' sums advance together in vector
+    /// registers, each still summed alone in input order (bit for bit one row at a time).
+    blocks: Vec<f64>,
     bias: Vec<f64>,
     inputs: usize,
     activation: Activation,
+}
+
+impl Layer {
+    fn new(weight: &[Vec<f64>], bias: Vec<f64>, inputs: usize, activation: Activation) -> Self {
+        let nblocks = weight.len().div_ceil(BLOCK);
+        let mut blocks = vec![0.0; nblocks * inputs * BLOCK];
+        for (j, row) in weight.iter().enumerate() {
+            let (b, k) = (j / BLOCK, j % BLOCK);
+            for (i, w) in row.iter().enumerate() {
+                blocks[(b * inputs + i) * BLOCK + k] = *w;
+            }
+        }
+        Layer {
+            blocks,
+            bias,
+            inputs,
+            activation,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -228,19 +253,20 @@ impl Mlp {
                     &format!("weight/bias do not take {width} inputs"),
                 ));
             }
-            let weight: Vec<f64> = l.weight.into_iter().flatten().collect();
-            if !weight.iter().chain(&l.bias).all(|v| v.is_finite()) {
+            if !l
+                .weight
+                .iter()
+                .flatten()
+                .chain(&l.bias)
+                .all(|v| v.is_finite())
+            {
                 return Err(bad(
                     &format!("network.layers[{i}]"),
                     "has non-finite weights",
                 ));
             }
-            layers.push(Layer {
-                weight,
-                bias: l.bias,
-                inputs: width,
-                activation: Activation::parse(&l.activation, i)?,
-            });
+            let activation = Activation::parse(&l.activation, i)?;
+            layers.push(Layer::new(&l.weight, l.bias, width, activation));
             width = out;
             widest = widest.max(out);
         }
@@ -293,35 +319,18 @@ impl Mlp {
         for l in &self.layers {
             let (n, out) = (l.inputs, l.bias.len());
             let x = &cur[..n];
-            // Four output rows at a time: four independent sums in flight instead of one chain
-            // of dependent additions (each row is still summed alone in input order, so the
-            // results are bit for bit those of one row at a time).
-            let mut j = 0;
-            while j + 4 <= out {
-                let w = &l.weight[j * n..(j + 4) * n];
-                let (w0, rest) = w.split_at(n);
-                let (w1, rest) = rest.split_at(n);
-                let (w2, w3) = rest.split_at(n);
-                let mut acc = [0.0f64; 4];
-                for i in 0..n {
-                    let v = x[i];
-                    acc[0] += v * w0[i];
-                    acc[1] += v * w1[i];
-                    acc[2] += v * w2[i];
-                    acc[3] += v * w3[i];
+            for (b, w) in l.blocks.chunks_exact(n * BLOCK).enumerate() {
+                let mut acc = [0.0f64; BLOCK];
+                for (v, wi) in x.iter().zip(w.chunks_exact(BLOCK)) {
+                    for (a, w) in acc.iter_mut().zip(wi) {
+                        *a += v * w;
+                    }
                 }
-                for (k, a) in acc.iter().enumerate() {
-                    next[j + k] = l.activation.apply(a + l.bias[j + k]);
+                let j0 = b * BLOCK;
+                let rows = next[j0..out].iter_mut().zip(&l.bias[j0..]).zip(acc);
+                for ((y, bias), a) in rows {
+                    *y = l.activation.apply(a + bias);
                 }
-                j += 4;
-            }
-            for (j, y) in next[..out].iter_mut().enumerate().skip(j) {
-                let row = &l.weight[j * n..(j + 1) * n];
-                let mut acc = 0.0;
-                for (w, v) in row.iter().zip(x) {
-                    acc += v * w;
-                }
-                *y = l.activation.apply(acc + l.bias[j]);
             }
             std::mem::swap(&mut cur, &mut next);
         }

@@ -188,18 +188,30 @@ def run_leaderboard(
             store.clear(e)
     reused = sum(store.load(e, t) is not None for e in ents for t in s.tracks
                  if store.is_claimed_by(e))
-    results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                      workers=workers, progress=progress)
-    board = summarise(s, ents, results)
-    root = store.root
-    atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
-    atomic_write(root / "leaderboard.md", markdown(board))
-    atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
-    atomic_write(root / "episodes.csv", episodes_csv(results))
+    plot_worker = None
     if plots:
-        from glider_gym.leaderboard.plots import write_plots
+        from glider_gym.leaderboard.plots import PlotWorker, warm_up
 
-        board["plots"] = write_plots(s, ents, results, board, root, progress=progress)
+        # started now: their imports overlap the collection (see leaderboard.plots)
+        plot_worker = PlotWorker.start()
+        warm_up()
+    try:
+        results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
+                          workers=workers, progress=progress)
+        board = summarise(s, ents, results)
+        root = store.root
+        atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+        atomic_write(root / "leaderboard.md", markdown(board))
+        atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
+        atomic_write(root / "episodes.csv", episodes_csv(results))
+        if plots:
+            from glider_gym.leaderboard.plots import write_plots
+
+            board["plots"] = write_plots(s, ents, results, board, root, progress=progress,
+                                         worker=plot_worker)
+    finally:
+        if plot_worker is not None:
+            plot_worker.close()
     board["reused"] = reused
     return board
 

@@ -1,15 +1,29 @@
 """The leaderboard's PNG figures: score bars, per-track cost distributions, depth traces and the
-tracking error around the target (from the traces the records keep: nothing is re-run)."""
+tracking error around the target (from the traces the records keep: nothing is re-run).
+
+The two trace figures take half of the drawing time. With two cores or more they are drawn by a
+second process (`PlotWorker`, this module run with `python -m`), started before the episodes
+are collected so that its imports (matplotlib's 0.4 s) overlap them; it is handed the traces
+and draws while this process draws the others (whose matplotlib is imported in a background
+thread meanwhile, `warm_up`). If it cannot be started or does not answer,
+the figures are drawn here: the PNGs are the same either way (a test compares them byte for
+byte).
+"""
 
 from __future__ import annotations
 
 import io
 import math
+import os
+import pickle
+import subprocess
+import sys
+import threading
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from glider_gym.leaderboard.report import episode_cost
-from glider_gym.leaderboard.run import progress_bar, trace
+from glider_gym.leaderboard.run import progress_bar
 from glider_gym.leaderboard.store import atomic_write_bytes
 from glider_gym.suites import Suite
 
@@ -43,29 +57,50 @@ def _failed_text(records: list[dict[str, Any]]) -> str:
 def write_plots(
     suite: Suite, entries: list[Any], results: dict[str, dict[str, list[dict[str, Any]]]],
     board: dict[str, Any], root: Path, *, progress: bool = False,
+    worker: PlotWorker | None = None,
 ) -> list[str]:
     """Write score.png, cost_<track>.png, depth_traces.png and error_traces.png into `root`;
-    their names."""
+    their names. With `worker` (started before the collection), the trace figures are drawn by
+    it while this process draws the others."""
+    bar = progress_bar(len(suite.tracks) + 3, "plots", progress, unit="png")
+    traces = trace_data(suite, results, board)
+    answer: list[list[tuple[str, bytes]] | None] = [None]
+    thread = None
+    if worker is not None:
+        thread = threading.Thread(target=lambda: answer.__setitem__(0, worker.render(traces)),
+                                  daemon=True)
+        thread.start()
+    pngs = _draw(lambda plt, save: _score_and_cost_figures(plt, suite, results, board, save),
+                 bar.update)
+    if thread is not None and worker is not None:
+        thread.join(worker.TIMEOUT_S)
+        if thread.is_alive():  # no answer in time: stopped (its read ends), drawn here
+            worker.close()
+            thread.join()
+            answer[0] = None
+    drawn = answer[0]
+    if drawn is None:  # no worker, or it failed: drawn here
+        drawn = _draw(lambda plt, save: _trace_figures(plt, traces, save), bar.update)
+    else:
+        bar.update(len(drawn))
+    bar.close()
+    written = []
+    for name, png in pngs + drawn:
+        atomic_write_bytes(root / name, png)
+        written.append(name)
+    return written
+
+
+def _draw(figures: Callable[[Any, Callable[..., None]], None],
+          done: Callable[[int], Any] = lambda _n: None) -> list[tuple[str, bytes]]:
+    """The PNGs (name, bytes) that `figures(plt, save)` draws, calling `save(fig, name)` for each
+    figure (`layout=False`: its margins are already set)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    # Titles at a fixed height above the axes: matplotlib otherwise measures every axis's
-    # decorations at each draw to lift a title clear of them (none of these figures has any
-    # above its axes), which took a third of the drawing time.
-    with matplotlib.rc_context({"axes.titley": 1.0}):
-        return _write_plots(plt, suite, results, board, root, progress)
-
-
-def _write_plots(
-    plt: Any, suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]],
-    board: dict[str, Any], root: Path, progress: bool,
-) -> list[str]:
-    from matplotlib.lines import Line2D
-
-    written: list[str] = []
-    bar = progress_bar(len(suite.tracks) + 3, "plots", progress, unit="png")
+    out: list[tuple[str, bytes]] = []
 
     def save(fig: Any, name: str, layout: bool = True) -> None:
         if layout:
@@ -76,9 +111,22 @@ def _write_plots(
         buf = io.BytesIO()
         fig.savefig(buf, format="png", dpi=90)
         plt.close(fig)
-        atomic_write_bytes(root / name, buf.getvalue())
-        written.append(name)
-        bar.update(1)
+        out.append((name, buf.getvalue()))
+        done(1)
+
+    # Titles at a fixed height above the axes: matplotlib otherwise measures every axis's
+    # decorations at each draw to lift a title clear of them (none of these figures has any
+    # above its axes), which took a third of the drawing time.
+    with matplotlib.rc_context({"axes.titley": 1.0}):
+        figures(plt, save)
+    return out
+
+
+def _score_and_cost_figures(
+    plt: Any, suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]],
+    board: dict[str, Any], save: Callable[..., None],
+) -> None:
+    from matplotlib.lines import Line2D
 
     ref = board["reference_entry"]
     order = [r["entry"] for r in board["ranking"]]
@@ -140,41 +188,67 @@ def _write_plots(
             ax.set_ylabel("episode cost J (kJ-equivalents, log scale)")
         save(fig, f"cost_{t.name}.png")
 
-    # depth and error traces of every entry over each track's first seed
-    n = len(suite.tracks)
+
+def trace_data(suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]],
+               board: dict[str, Any]) -> dict[str, Any]:
+    """What the trace figures draw, as plain lists (sent to the worker): per track its name
+    and first seed, and per entry (in ranking order) the first seed's trace and how it ended."""
+    order = [r["entry"] for r in board["ranking"]]
+    tracks = []
+    for t in suite.tracks:
+        rows = []
+        for name in order:
+            recs = results[name][t.name]
+            tr = recs[0].get("trace") if recs else None
+            if tr is None:
+                continue
+            rows.append({"entry": name, "index": order.index(name),
+                         "t": list(tr["t"]), "z": list(tr["z"]), "target": list(tr["target"]),
+                         "terminated": bool(recs[0]["terminated"]),
+                         "termination": recs[0]["termination"]})
+        tracks.append({"name": t.name, "seed": t.seeds[0], "entries": rows})
+    return {"entries": len(order), "tracks": tracks}
+
+
+def _trace_figures(plt: Any, data: dict[str, Any], save: Callable[..., None]) -> None:
+    """depth_traces.png and error_traces.png: every entry over each track's first seed."""
+    import numpy as np
+    from matplotlib.lines import Line2D
+
+    tracks = data["tracks"]
+    n = len(tracks)
     cols = 2 if n > 1 else 1
     rows = math.ceil(n / cols)
     # entries overlap where they fly alike: a colour and a line style each, the first drawn
     # widest so that lines on top of it stay visible
     styles = ["-", "--", "-.", ":"]
     cmap = plt.get_cmap("tab10")
+    n_entries = data["entries"]
 
     def style(j: int) -> dict[str, Any]:
         return {"color": cmap(j % 10), "ls": styles[j % len(styles)],
-                "lw": 2.4 - 1.6 * j / max(1, len(order) - 1)}
+                "lw": 2.4 - 1.6 * j / max(1, n_entries - 1)}
 
     for kind in ("depth", "error"):
         fig, axes = plt.subplots(rows, cols, figsize=(6 * cols, 3.2 * rows + 0.9),
                                  squeeze=False)
         handles: dict[str, Any] = {}
-        for k, t in enumerate(suite.tracks):
+        for k, t in enumerate(tracks):
             ax = axes[k // cols][k % cols]
             target = None
             ended = 0  # annotations of ended episodes, stacked so that they do not overlap
-            for j, name in enumerate(order):
-                first = results[name][t.name][0] if results[name][t.name] else None
-                tr = trace(results[name][t.name])
-                if tr is None or first is None:
-                    continue
+            for row in t["entries"]:
+                name, j = row["entry"], row["index"]
+                tr = {key: np.asarray(row[key]) for key in ("t", "z", "target")}
                 y = tr["z"] if kind == "depth" else tr["target"] - tr["z"]
                 (line,) = ax.plot(tr["t"], y, label=name, **style(j))
                 handles.setdefault(name, line)
-                if first["terminated"]:  # where and why the episode ended
+                if row["terminated"]:  # where and why the episode ended
                     yend = float(y[-1]) if kind == "depth" else max(
                         -ERROR_RANGE_M, min(ERROR_RANGE_M, float(y[-1])))
                     ax.plot([tr["t"][-1]], [yend], marker="X", ms=8, color=style(j)["color"],
                             mec="k", ls="none")
-                    reason = str(first["termination"]).replace("_", " ")
+                    reason = str(row["termination"]).replace("_", " ")
                     ax.annotate(f"{name}: {reason} at {tr['t'][-1]:.0f} s", (tr["t"][-1], yend),
                                 textcoords="offset points", xytext=(6, 4 + 10 * ended),
                                 fontsize=7, color=style(j)["color"])
@@ -189,14 +263,14 @@ def _write_plots(
                                     label="target")
                     handles.setdefault("target", tl)
                 ax.invert_yaxis()
-                ax.set(xlabel="t (s)", ylabel="depth (m)", title=f"{t.name}, seed {t.seeds[0]}")
+                ax.set(xlabel="t (s)", ylabel="depth (m)", title=f"{t['name']}, seed {t['seed']}")
             else:
                 band = ax.axhspan(-BAND_M, BAND_M, color="0.9", zorder=0)
                 handles.setdefault(f"±{BAND_M} m band (hold phase after first entry)", band)
                 ax.axhline(0.0, color="k", lw=0.6)
                 ax.set_ylim(-ERROR_RANGE_M, ERROR_RANGE_M)
                 ax.set(xlabel="t (s)", ylabel="target − depth (m)",
-                       title=f"{t.name}, seed {t.seeds[0]} (clipped to ±{ERROR_RANGE_M:g} m)")
+                       title=f"{t['name']}, seed {t['seed']} (clipped to ±{ERROR_RANGE_M:g} m)")
         for k in range(n, rows * cols):
             axes[k // cols][k % cols].axis("off")
         fig.legend(list(handles.values()), list(handles), loc="lower center",
@@ -211,5 +285,103 @@ def _write_plots(
         fig.subplots_adjust(left=0.75 / (6 * cols), right=1 - 0.15 / (6 * cols),
                             bottom=1.0 / height, top=1 - 0.8 / height, wspace=0.2, hspace=0.4)
         save(fig, "depth_traces.png" if kind == "depth" else "error_traces.png", layout=False)
-    bar.close()
-    return written
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
+class PlotWorker:
+    """A second Python process (`python -m glider_gym.leaderboard.plots`) that imports
+    matplotlib at once, then draws the trace figures of the `trace_data` it is handed (pickled
+    over its stdin; the PNGs come back over its stdout). `render` returns None if it failed:
+    the caller then draws them itself."""
+
+    #: Seconds the worker may take to answer before it is given up on.
+    TIMEOUT_S = 300.0
+
+    def __init__(self, proc: subprocess.Popen[bytes]) -> None:
+        self._proc = proc
+
+    @classmethod
+    def start(cls, min_cpus: int = 2) -> PlotWorker | None:
+        """A started worker, or None with fewer than `min_cpus` usable cores (on one core it
+        would only slow the collection down) or no interpreter to start."""
+        if _cpus() < min_cpus or not sys.executable:
+            return None
+        # the child imports this package from where this process did
+        root = str(Path(__file__).resolve().parents[2])
+        env = dict(os.environ)
+        env["PYTHONPATH"] = os.pathsep.join(
+            [root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        try:
+            proc = subprocess.Popen([sys.executable, "-m", "glider_gym.leaderboard.plots"],
+                                    stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                    stderr=subprocess.DEVNULL, env=env)
+        except OSError:
+            return None
+        return cls(proc)
+
+    def render(self, data: dict[str, Any]) -> list[tuple[str, bytes]] | None:
+        """The trace figures' PNGs drawn by the worker, or None if it failed (also when it
+        was stopped by `close` meanwhile)."""
+        stdin, stdout = self._proc.stdin, self._proc.stdout
+        assert stdin is not None and stdout is not None
+        try:
+            stdin.write(pickle.dumps(data))
+            stdin.close()
+            out = stdout.read()  # to its end: the worker closes it as soon as it has written
+            pngs = pickle.loads(out)
+        except Exception:  # noqa: BLE001 - a dead worker or a truncated answer: draw them here
+            return None
+        return pngs if isinstance(pngs, list) else None
+
+    def close(self) -> None:
+        """Stop the worker if it still runs (an unused worker, or an error in the caller)."""
+        if self._proc.poll() is None:
+            self._proc.kill()
+        self._proc.wait()
+        for pipe in (self._proc.stdin, self._proc.stdout):
+            if pipe is not None:
+                pipe.close()
+
+
+def warm_up() -> threading.Thread:
+    """Import matplotlib in a background thread (0.4 s that then overlap the collection, whose
+    episodes run without the GIL); the figures' own imports wait for it."""
+    def imports() -> None:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot  # noqa: F401
+
+    thread = threading.Thread(target=imports, name="glider-gym-plots-warm-up", daemon=True)
+    thread.start()
+    return thread
+
+
+def _serve() -> None:
+    """The worker's side: import matplotlib, wait for the trace data, answer with the PNGs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    # warm-up: a first figure loads the fonts and fills matplotlib's caches (0.2 s)
+    fig, ax = plt.subplots()
+    ax.plot([0.0, 1.0], [0.0, 1.0], label="warm-up")
+    ax.set(title="warm-up", xlabel="t")
+    ax.legend()
+    fig.savefig(io.BytesIO(), format="png", dpi=90)
+    plt.close(fig)
+    data = pickle.loads(sys.stdin.buffer.read())
+    pngs = _draw(lambda plt, save: _trace_figures(plt, data, save))
+    sys.stdout.buffer.write(pickle.dumps(pngs))
+    sys.stdout.buffer.close()  # the caller's read ends here, without waiting for the exit
+
+
+if __name__ == "__main__":
+    _serve()

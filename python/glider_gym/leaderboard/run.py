@@ -11,12 +11,14 @@ called from Python in `run_lockstep`). The leaderboard adds only where it belong
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import hashlib
 import json
 import math
 import os
 import sys
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -463,10 +465,30 @@ def collect(
             results[e.name][t.name] = full
             del partial[(e.name, t.name)]
 
+    native_only = all(e.is_native for e, _, _ in jobs)
     try:
-        _execute(jobs, backend, address, workers, on_done)
+        with _cyclic_gc_paused(native_only):
+            _execute(jobs, backend, address, workers, on_done)
     finally:
         bar.close()
-    return results
+    # in the order of `entries` and `tracks`, not of completion (episodes.csv follows it)
+    return {e.name: {t.name: results[e.name][t.name] for t in tracks} for e in entries}
+
+
+@contextlib.contextmanager
+def _cyclic_gc_paused(pause: bool) -> Iterator[None]:
+    """With `pause`, the cyclic garbage collector off (and restored after). The records parsed
+    during a collection are trees of dicts, lists and numbers: reference counting frees them,
+    and the collector's passes over the growing heap of them find nothing (about 400 passes,
+    0.3 s of the main job). Not paused while Python entries run: their policies may make
+    cycles."""
+    if not pause or not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
 
 

@@ -118,6 +118,7 @@ from __future__ import annotations
 
 import json
 import os
+import threading
 from typing import Any, Sequence
 
 from glider_gym.leaderboard.entries import (
@@ -164,6 +165,25 @@ from glider_gym.leaderboard.verify import VerifyReport, verify
 from glider_gym.suites import DEFAULT_SUITE, Suite, load_suite, parse_suite
 
 
+def _warm_up(plots: bool) -> None:
+    """The imports the job needs after the collection, done in a background thread during it:
+    `scipy.special` for the intervals (0.15 s) and, with `plots`, matplotlib (0.4 s). The
+    episodes run without the GIL, so these take time only from the Python work between them
+    instead of adding to the end of the job."""
+    def imports() -> None:
+        try:
+            import scipy.special  # noqa: F401
+
+            if plots:
+                from glider_gym.leaderboard.plots import import_matplotlib
+
+                import_matplotlib()
+        except ImportError:  # raised again, where it is needed, by the import there
+            pass
+
+    threading.Thread(target=imports, name="glider-gym-imports", daemon=True).start()
+
+
 def run_leaderboard(
     suite: str | Suite = DEFAULT_SUITE,
     entries: Sequence[str] | None = None,
@@ -190,11 +210,11 @@ def run_leaderboard(
                  if store.is_claimed_by(e))
     plot_worker = None
     if plots:
-        from glider_gym.leaderboard.plots import PlotWorker, warm_up
+        from glider_gym.leaderboard.plots import PlotWorker
 
-        # started now: their imports overlap the collection (see leaderboard.plots)
+        # started now: its imports overlap the collection (see leaderboard.plots)
         plot_worker = PlotWorker.start()
-        warm_up()
+    _warm_up(plots)
     try:
         results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
                           workers=workers, progress=progress)

@@ -4,8 +4,8 @@ tracking error around the target (from the traces the records keep: nothing is r
 The two trace figures take half of the drawing time. With two cores or more they are drawn by a
 second process (`PlotWorker`, this module run with `python -m`), started before the episodes
 are collected so that its imports (matplotlib's 0.4 s) overlap them; it is handed the traces
-and draws while this process draws the others (whose matplotlib is imported in a background
-thread meanwhile, `warm_up`). If it cannot be started or does not answer,
+and draws while this process draws the others (this process imports matplotlib in a background
+thread meanwhile: `leaderboard._warm_up`). If it cannot be started or does not answer,
 the figures are drawn here: the PNGs are the same either way (a test compares them byte for
 byte).
 """
@@ -349,18 +349,12 @@ class PlotWorker:
                 pipe.close()
 
 
-def warm_up() -> threading.Thread:
-    """Import matplotlib in a background thread (0.4 s that then overlap the collection, whose
-    episodes run without the GIL); the figures' own imports wait for it."""
-    def imports() -> None:
-        import matplotlib
+def import_matplotlib() -> None:
+    """matplotlib with the Agg backend, and pyplot (what `_draw` imports)."""
+    import matplotlib
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot  # noqa: F401
-
-    thread = threading.Thread(target=imports, name="glider-gym-plots-warm-up", daemon=True)
-    thread.start()
-    return thread
+    matplotlib.use("Agg")
+    import matplotlib.pyplot  # noqa: F401
 
 
 def _serve() -> None:

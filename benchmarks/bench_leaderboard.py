@@ -68,9 +68,54 @@ def rk4_floor(substeps: int, controllers: bool = False) -> dict:
     return json.loads(out.strip().splitlines()[-1])
 
 
-def time_main_job(tree: Path, python: str, substeps: list[int] | None = None) -> float:
+#: The new job's native episodes alone: the same `_core` calls `glider_gym.leaderboard.run`
+#: makes for every chunk (the same seeds, options and traces, two in flight as
+#: `NATIVE_IN_FLIGHT`), without the records' parsing, fingerprints, files, summary or plots.
+NATIVE_PART = """
+import sys, time
+from concurrent.futures import ThreadPoolExecutor
+from glider_gym import _core
+from glider_gym._options import options_json
+from glider_gym.leaderboard import resolve_entries, run
+from glider_gym.suites import load_suite
+
+suite = load_suite(sys.argv[1])
+jobs = [(e, t, c) for e in resolve_entries(None, suite.reference) for t in suite.tracks
+        for c in run.chunks_of(t)]
+
+def native(job):
+    e, t, c = job
+    seeds = [int(x) for x in t.seeds[c[0]:c[1]]]
+    if e.is_reference:
+        opts = t.env_options()
+        every = round(run.TRACE_EVERY_S / float(opts["physics_dt"])) if c[0] == 0 else 0
+        _core.evaluate_reference_traced(e.name, "{}", options_json(**opts), seeds, every)
+    else:
+        opts = {**t.env_options(), **e.env_kwargs}
+        every = round(run.TRACE_EVERY_S / float(opts["control_dt"])) if c[0] == 0 else 0
+        _core.evaluate_mlp_traced(e.mlp_json, options_json(**opts), seeds, every)
+
+start = time.perf_counter()
+with ThreadPoolExecutor(run.NATIVE_IN_FLIGHT) as pool:
+    list(pool.map(native, jobs))
+print(time.perf_counter() - start)
+"""
+
+
+def time_native_part(python: str, suite: str) -> float:
+    """Seconds of the new job's native episodes alone (`NATIVE_PART`), in a fresh process."""
+    env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
+    env["PYTHONPATH"] = str(REPO / "python")
+    out = subprocess.run([python, "-c", NATIVE_PART, suite], cwd=REPO, env=env, check=True,
+                         capture_output=True, text=True).stdout
+    return float(out.strip().splitlines()[-1])
+
+
+def time_main_job(tree: Path, python: str, substeps: list[int] | None = None,
+                  suite: list[str] | None = None) -> float:
     """Seconds of `glider-gym` (no arguments: the main job) from a fresh process, fresh --out.
-    With `substeps`, appends the number of physics substeps the run simulated."""
+    With `substeps`, appends the number of physics substeps the run simulated; with `suite`,
+    the name of the suite it ran."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(tree / "python")
     env["MPLBACKEND"] = "Agg"
@@ -87,6 +132,8 @@ def time_main_job(tree: Path, python: str, substeps: list[int] | None = None) ->
             suite_file = tree / "python" / "glider_gym" / "suites" / f"{board['suite']['name']}.json"
             dt = float(json.loads(suite_file.read_text())["env"]["physics_dt"])
             substeps.append(count_substeps(out, dt))
+        if suite is not None:
+            suite.append(json.loads((out / "leaderboard.json").read_text())["suite"]["name"])
     return elapsed
 
 
@@ -110,11 +157,17 @@ def main(argv: list[str] | None = None) -> int:
     substeps: list[int] = []
     floors: list[float] = []
     floors_ctl: list[float] = []
+    natives: list[float] = []
+    suite_name: list[str] = []
     for r in range(args.rounds):
         for name, tree in (("old", old), ("new", REPO)):
-            t = time_main_job(tree, args.python, substeps if name == "new" else None)
+            t = time_main_job(tree, args.python, substeps if name == "new" else None,
+                              suite_name if name == "new" else None)
             times[name].append(t)
             print(f"round {r + 1}: {name:3s} {t:6.1f} s", flush=True)
+        natives.append(time_native_part(args.python, suite_name[0]))
+        print(f"round {r + 1}: the new job's native episodes alone {natives[-1]:6.1f} s",
+              flush=True)
         floor = rk4_floor(substeps[-1])
         floors.append(floor["wall_s_all_threads"])
         print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({substeps[-1]:,} bare RK4 substeps on "
@@ -132,6 +185,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| {args.old_commit} (0.1.0) | {best_old:.1f} | "
           f"{', '.join(f'{t:.1f}' for t in times['old'])} |")
     print(f"| this checkout | {best_new:.1f} | {', '.join(f'{t:.1f}' for t in times['new'])} |")
+    print(f"| the new job's native episodes alone (its `_core` calls, two in flight, without "
+          f"the records, files, summary or plots) | {min(natives):.1f} | "
+          f"{', '.join(f'{t:.1f}' for t in natives)} |")
     print(f"| floor: the new job's {substeps[-1]:,} physics substeps as bare RK4 (no controller, "
           f"metrics, Python) | {min(floors):.1f} | {', '.join(f'{t:.1f}' for t in floors)} |")
     print(f"| floor with the reference controllers: the same, half of it with PID, LADRC or "
@@ -146,6 +202,9 @@ def main(argv: list[str] | None = None) -> int:
           f"{best_old / 3 - min(floors_ctl):.1f} s above the floor with the controllers for "
           "everything else (the env's actuators, autopilot, cost and metrics at every substep, "
           "the observations, the exported policies, Python, the records, the plots)")
+    print(f"of the new job's {best_new:.1f} s, its native episodes alone take {min(natives):.1f} "
+          f"s; the rest ({best_new - min(natives):.1f} s) is the interpreter and imports, the "
+          "records' parsing, fingerprints and files, the summary and the plots")
     return 0
 
 

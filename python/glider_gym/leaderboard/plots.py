@@ -312,15 +312,13 @@ class PlotWorker:
         would only slow the collection down) or no interpreter to start."""
         if _cpus() < min_cpus or not sys.executable:
             return None
-        # the child imports this package from where this process did
-        root = str(Path(__file__).resolve().parents[2])
-        env = dict(os.environ)
-        env["PYTHONPATH"] = os.pathsep.join(
-            [root] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else []))
+        # run from the directory this package was imported from: `-m` puts it first on the
+        # child's path, so the child imports this same glider_gym
+        root = Path(__file__).resolve().parents[2]
         try:
             proc = subprocess.Popen([sys.executable, "-m", "glider_gym.leaderboard.plots"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.DEVNULL, env=env)
+                                    stderr=subprocess.DEVNULL, cwd=root)
         except OSError:
             return None
         return cls(proc)

@@ -66,7 +66,7 @@ impl ReferencePolicy {
     }
 
     /// One control step: the controller's U1 command (kg) and the action in [−1, 1] that
-    /// commands it (obs[1] = target depth is the reference, obs[0] = measured depth).
+    /// commands it (`obs[1]`, the target depth, is the reference; `obs[0]`, the measured depth).
     #[inline(always)]
     pub fn act(&mut self, obs: &[f64]) -> (f64, f64) {
         let u = self.controller.update(obs[1], obs[0]).output;

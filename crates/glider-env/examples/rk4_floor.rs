@@ -24,6 +24,74 @@ use serde_json::Value;
 
 const CONTROLLERS: [&str; 3] = ["pid", "ladrc", "fladrc"];
 
+/// One group of LANES episodes, `per` substeps each: built for AVX2 where the CPU has it, as
+/// the native rollouts' lanes are (`lanes::run_lanes`), so that the floor is not slower than them.
+fn group(
+    k: u64,
+    params: &LaneParams,
+    policies: &[ReferencePolicy],
+    with_controllers: bool,
+    surface: Option<FloatingSurface>,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { group_avx2(k, params, policies, with_controllers, surface) };
+    }
+    group_body(k, params, policies, with_controllers, surface)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn group_avx2(
+    k: u64,
+    params: &LaneParams,
+    policies: &[ReferencePolicy],
+    with_controllers: bool,
+    surface: Option<FloatingSurface>,
+) -> f64 {
+    group_body(k, params, policies, with_controllers, surface)
+}
+
+#[inline(always)]
+fn group_body(
+    k: u64,
+    params: &LaneParams,
+    policies: &[ReferencePolicy],
+    with_controllers: bool,
+    surface: Option<FloatingSurface>,
+) -> f64 {
+    let mut st = LaneStep::default();
+    let mut work = LaneWork::default();
+    for l in 0..LANES {
+        st.y[Z][l] = 50.0 + (k as usize * LANES + l) as f64 * 1e-3;
+    }
+    // episodes 0, 1, 2 of every 6 fly a controller, 3, 4, 5 fixed inputs
+    let mut lane_policies: Vec<Option<ReferencePolicy>> = (0..LANES)
+        .map(|l| {
+            let e = k as usize * LANES + l;
+            (with_controllers && e % 6 < 3).then(|| policies[e % 6].clone())
+        })
+        .collect();
+    for _ in 0..PER {
+        for (l, pol) in lane_policies.iter_mut().enumerate() {
+            st.u1[l] = match pol.as_mut() {
+                Some(pol) => pol.act(&[st.y[Z][l], 100.0]).0.clamp(-0.5, 0.5),
+                None => black_box(0.1),
+            };
+            let (s, c) = st.y[THETA][l].sin_cos();
+            st.s0[l] = s;
+            st.c0[l] = c;
+        }
+        rk4_lanes(params, Drag::Signed, surface, &mut st, &mut work, 0.01);
+    }
+    black_box(st.y[Z][0])
+}
+
+/// Substeps per episode: 60,000 (600 s at 0.01 s), as most of the suite's episodes have.
+const PER: u64 = 60_000;
+
 fn main() {
     let substeps: u64 = std::env::args()
         .nth(1)
@@ -36,8 +104,7 @@ fn main() {
     };
     let p = GliderParams::literal();
     let surface = Some(FloatingSurface::default());
-    // episodes of 60,000 substeps (600 s at 0.01 s), as most of the suite's are
-    let per = 60_000u64;
+    let per = PER;
     let episodes = substeps.div_ceil(per);
     let policies: Vec<ReferencePolicy> = CONTROLLERS
         .iter()
@@ -47,34 +114,7 @@ fn main() {
     // do (the fastest integration the core has); group k holds episodes k·LANES.. .
     let groups = episodes.div_ceil(LANES as u64);
     let params = LaneParams::from_fn(|_| p);
-    let run = |k: u64| {
-        let mut st = LaneStep::default();
-        let mut work = LaneWork::default();
-        for l in 0..LANES {
-            st.y[Z][l] = 50.0 + (k as usize * LANES + l) as f64 * 1e-3;
-        }
-        let n = per;
-        // episodes 0, 1, 2 of every 6 fly a controller, 3, 4, 5 fixed inputs
-        let mut lane_policies: Vec<Option<ReferencePolicy>> = (0..LANES)
-            .map(|l| {
-                let e = k as usize * LANES + l;
-                (with_controllers && e % 6 < 3).then(|| policies[e % 6].clone())
-            })
-            .collect();
-        for _ in 0..n {
-            for (l, pol) in lane_policies.iter_mut().enumerate() {
-                st.u1[l] = match pol.as_mut() {
-                    Some(pol) => pol.act(&[st.y[Z][l], 100.0]).0.clamp(-0.5, 0.5),
-                    None => black_box(0.1),
-                };
-                let (s, c) = st.y[THETA][l].sin_cos();
-                st.s0[l] = s;
-                st.c0[l] = c;
-            }
-            rk4_lanes(&params, Drag::Signed, surface, &mut st, &mut work, 0.01);
-        }
-        black_box(st.y[Z][0])
-    };
+    let run = |k: u64| group(k, &params, &policies, with_controllers, surface);
     let sample = groups.min(3);
     let t0 = Instant::now();
     let single: f64 = (0..sample).map(run).sum();

@@ -10,6 +10,7 @@ use crate::dynamics::{rk4_lanes, LaneParams, LaneStep, LaneWork, LANES, Z};
 use crate::env::{GliderEnv, Substep, Termination};
 use crate::error::Result;
 use rayon::prelude::*;
+use std::sync::OnceLock;
 
 /// A row of a depth trace: (t, z, target depth).
 pub type TraceRow = (f64, f64, f64);
@@ -87,6 +88,87 @@ pub(crate) fn rollout_lanes<P: LanePolicy + Sync, T: Send>(
 /// first episode's depth trace (a row after its reset, after every `trace_every`-th step and
 /// after its last; empty with `trace_every` = 0).
 pub(crate) fn run_lanes<P: LanePolicy>(
+    proto: &GliderEnv,
+    policy: &P,
+    seeds: &[u64],
+    trace_every: u64,
+) -> Result<(Vec<GliderEnv>, Vec<TraceRow>)> {
+    run_lanes_on(Isa::detect(), proto, policy, seeds, trace_every)
+}
+
+/// The environment variable that, when set (to anything), keeps the lanes on the baseline
+/// build even where the CPU has AVX2 (read once per process; for side-by-side timings and as
+/// a way out should a CPU misreport its features).
+pub(crate) const NO_AVX2_ENV: &str = "GLIDER_GYM_NO_AVX2";
+
+/// Which build of the lanes loop runs ([`run_lanes`]): the same source compiled twice.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Isa {
+    /// The target's baseline (SSE2 on x86-64): 2-wide vectors.
+    Baseline,
+    /// AVX2: 4-wide vectors, where the CPU has it.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Isa {
+    /// AVX2 if the CPU has it and [`NO_AVX2_ENV`] is not set, else the baseline.
+    pub(crate) fn detect() -> Isa {
+        static DETECTED: OnceLock<Isa> = OnceLock::new();
+        *DETECTED.get_or_init(|| {
+            #[cfg(target_arch = "x86_64")]
+            if std::env::var_os(NO_AVX2_ENV).is_none() && std::is_x86_feature_detected!("avx2") {
+                return Isa::Avx2;
+            }
+            Isa::Baseline
+        })
+    }
+}
+
+/// [`run_lanes`] on the build `isa` (which the CPU must support).
+pub(crate) fn run_lanes_on<P: LanePolicy>(
+    isa: Isa,
+    proto: &GliderEnv,
+    policy: &P,
+    seeds: &[u64],
+    trace_every: u64,
+) -> Result<(Vec<GliderEnv>, Vec<TraceRow>)> {
+    match isa {
+        Isa::Baseline => run_lanes_body(proto, policy, seeds, trace_every),
+        #[cfg(target_arch = "x86_64")]
+        Isa::Avx2 => {
+            assert!(
+                std::is_x86_feature_detected!("avx2"),
+                "this CPU has no AVX2"
+            );
+            // SAFETY: the only requirement of a `target_feature` function is that the CPU has
+            // the feature, asserted just above.
+            #[allow(unsafe_code)]
+            unsafe {
+                run_lanes_avx2(proto, policy, seeds, trace_every)
+            }
+        }
+    }
+}
+
+/// [`run_lanes_body`] compiled for CPUs with AVX2: the lanes' arithmetic (RK4, and whatever of
+/// the env, the policy and the metrics is inlined into the loop) in 4-wide vectors instead of
+/// the baseline's 2-wide. The same IEEE operations in the same order give the same bits (the
+/// compiler never fuses a multiply and an add on its own): `lanes::tests` compare both builds
+/// with the single env, which is baseline code.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn run_lanes_avx2<P: LanePolicy>(
+    proto: &GliderEnv,
+    policy: &P,
+    seeds: &[u64],
+    trace_every: u64,
+) -> Result<(Vec<GliderEnv>, Vec<TraceRow>)> {
+    run_lanes_body(proto, policy, seeds, trace_every)
+}
+
+#[inline(always)]
+fn run_lanes_body<P: LanePolicy>(
     proto: &GliderEnv,
     policy: &P,
     seeds: &[u64],
@@ -314,6 +396,85 @@ mod tests {
             terminated > 0,
             "no episode terminated: the test misses that case"
         );
+    }
+
+    /// A 2-layer network with 40 hidden units (two full blocks of 16 rows and a padded one)
+    /// and weights of both signs.
+    fn wide_mlp(obs_dim: usize) -> Mlp {
+        let w = |rows: usize, cols: usize, k: usize| -> Vec<Vec<f64>> {
+            (0..rows)
+                .map(|i| {
+                    (0..cols)
+                        .map(|j| 0.05 * ((i * 7 + j * 3 + k) as f64 * 0.37).sin())
+                        .collect()
+                })
+                .collect()
+        };
+        let doc = json!({
+            "format": crate::mlp::FORMAT, "format_version": 1, "name": "w", "algo": "sac",
+            "observation_space": {"shape": [obs_dim], "low": vec![-1e9; obs_dim],
+                                  "high": vec![1e9; obs_dim]},
+            "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
+            "network": {"obs_scale": null, "obs_normalization": null, "output": "clip",
+                        "layers": [
+                            {"weight": w(40, obs_dim, 1), "bias": vec![0.05; 40],
+                             "activation": "relu"},
+                            {"weight": w(40, 40, 2), "bias": vec![-0.02; 40],
+                             "activation": "tanh"},
+                            {"weight": w(1, 40, 3), "bias": [0.3], "activation": "identity"}]},
+        });
+        Mlp::from_json(&doc).unwrap()
+    }
+
+    /// The two builds of the lanes loop, the baseline and (on a CPU with it) AVX2, give the
+    /// same records bit for bit: the reference controllers and an exported policy, in every
+    /// world of [`worlds`]. (The tests above compare whichever build the CPU selects with the
+    /// single env, which is baseline code.)
+    #[test]
+    fn baseline_and_avx2_builds_give_the_same_records() {
+        use super::{run_lanes_on, Isa, LanePolicy};
+        use crate::episode::EpisodeRecord;
+        use crate::mlp::MlpActor;
+
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            fn records(isa: Isa, proto: &GliderEnv, p: &impl LanePolicy, seeds: &[u64]) -> String {
+                let (envs, _) = run_lanes_on(isa, proto, p, seeds, 0).unwrap();
+                let recs = envs
+                    .iter()
+                    .map(|e| EpisodeRecord::from_env(e, false).unwrap());
+                recs.map(|r| r.to_json().unwrap())
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            }
+            let mut compared = 0;
+            for (what, opts, n) in worlds() {
+                let seeds: Vec<u64> = (0..n.min(8)).collect();
+                let cfg = EnvConfig::from_json(&opts).unwrap();
+                let proto = GliderEnv::new(reference_config(&cfg).unwrap()).unwrap();
+                for name in ["pid", "ladrc", "fladrc"] {
+                    let p = ReferencePolicy::new(name, &Value::Null, [-0.5, 0.5]).unwrap();
+                    let base = records(Isa::Baseline, &proto, &p, &seeds);
+                    assert_eq!(
+                        base,
+                        records(Isa::Avx2, &proto, &p, &seeds),
+                        "{what}, {name}"
+                    );
+                    compared += 1;
+                }
+                let proto = GliderEnv::new(cfg.clone()).unwrap();
+                let mlp = wide_mlp(proto.obs_dim());
+                let actor = MlpActor::new(&mlp);
+                let base = records(Isa::Baseline, &proto, &actor, &seeds);
+                assert_eq!(
+                    base,
+                    records(Isa::Avx2, &proto, &actor, &seeds),
+                    "{what}, mlp"
+                );
+                compared += 1;
+            }
+            assert_eq!(compared, 16);
+        }
     }
 
     /// Groups too small for the lanes (1, 2 seeds) step one env at a time: the same records.

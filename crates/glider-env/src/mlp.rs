@@ -429,10 +429,7 @@ pub fn rollout_mlp_traced(
 ) -> Result<(Vec<EpisodeRecord>, Vec<TraceRow>)> {
     let proto = GliderEnv::new(cfg.clone())?;
     check_dims(&proto, mlp)?;
-    let actor = MlpActor {
-        mlp,
-        scratch: mlp.scratch(),
-    };
+    let actor = MlpActor::new(mlp);
     rollout_lanes(&proto, &actor, seeds, trace_every, |env| {
         EpisodeRecord::from_env(env, false)
     })
@@ -441,9 +438,18 @@ pub fn rollout_mlp_traced(
 /// An exported policy as a lane policy (its own scratch buffers), with
 /// [`run_mlp_episode`]'s check of the actions.
 #[derive(Clone)]
-struct MlpActor<'a> {
+pub(crate) struct MlpActor<'a> {
     mlp: &'a Mlp,
     scratch: [Vec<f64>; 2],
+}
+
+impl<'a> MlpActor<'a> {
+    pub(crate) fn new(mlp: &'a Mlp) -> Self {
+        MlpActor {
+            mlp,
+            scratch: mlp.scratch(),
+        }
+    }
 }
 
 impl LanePolicy for MlpActor<'_> {

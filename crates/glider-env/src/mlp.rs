@@ -301,6 +301,7 @@ impl Mlp {
     }
 
     /// The action for one observation, written into `action` (`act_dim` values).
+    #[inline(always)]
     pub fn act_into(&self, obs: &[f64], scratch: &mut [Vec<f64>; 2], action: &mut [f64]) {
         let [a, b] = scratch;
         let x = &mut a[..self.obs_dim];

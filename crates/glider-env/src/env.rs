@@ -217,7 +217,7 @@ pub struct GliderEnv {
 }
 
 /// What the first part of a substep leaves for the integration and the last part.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub(crate) struct Substep {
     t: f64,
     prev: State,

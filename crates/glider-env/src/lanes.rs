@@ -224,7 +224,10 @@ fn run_lanes_body<P: LanePolicy>(
     let mut commands = [(0.0, None); LANES];
     let mut st = LaneStep::default();
     let mut work = LaneWork::default();
-    let mut begun: [Option<Substep>; LANES] = [None; LANES];
+    // each lane's begun substep, written in place (a copy of it, as `Option`s were, read
+    // back stores still in flight: a store-forwarding stall per lane and substep)
+    let mut begun = [Substep::default(); LANES];
+    let mut began = [false; LANES];
     while active.iter().any(|&a| a) {
         for l in 0..n {
             if active[l] {
@@ -242,16 +245,17 @@ fn run_lanes_body<P: LanePolicy>(
             for l in 0..n {
                 if running[l] {
                     let (u1_cmd, u2_direct) = commands[l];
-                    let sub = envs[l].substep_begin(u1_cmd, u2_direct);
-                    envs[l].lane_inputs(&sub, &mut st, l);
-                    begun[l] = Some(sub);
+                    begun[l] = envs[l].substep_begin(u1_cmd, u2_direct);
+                    envs[l].lane_inputs(&begun[l], &mut st, l);
+                    began[l] = true;
                 }
             }
             rk4_lanes(&params, drag, surface, &mut st, &mut work, dt);
             for l in 0..n {
-                if let Some(sub) = begun[l].take() {
+                if std::mem::take(&mut began[l]) {
+                    let sub = &begun[l];
                     envs[l].set_lane_state(&st, l);
-                    let (dp, dm, term) = envs[l].substep_end(&sub);
+                    let (dp, dm, term) = envs[l].substep_end(sub);
                     sums[l].0 += dp;
                     sums[l].1 += dm;
                     if term.is_some() {

@@ -154,3 +154,35 @@ def test_metadata_lists_reward_kinds_and_weights() -> None:
     md = _core.metadata()
     assert md["reward_kinds"][0] == "cost" and "tracking-v0" in md["reward_kinds"]
     assert set(md["cost_weights"]) == set(md["cost_weight_names"])
+
+
+def test_native_records_are_the_same_with_and_without_avx2() -> None:
+    """The native rollouts run an AVX2 build of their loop where the CPU has it; with
+    GLIDER_GYM_NO_AVX2 set they run the baseline build. Both give the same records, bit for bit
+    (the records print every float exactly), for a reference controller and a shipped policy."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import json, sys\n"
+        "from pathlib import Path\n"
+        "from glider_gym import _core\n"
+        "from glider_gym.export import baseline_models, load_policy\n"
+        "seeds = list(range(10, 19))\n"
+        "opts = {'scenario': {'base': 'random', 'duration_s': 300.0,\n"
+        "        'depth_noise_std_m': 0.01, 'uncertainty': {'hydro_delta': 0.1}}}\n"
+        "out = list(_core.evaluate_reference('fladrc', '{}', json.dumps(opts), seeds))\n"
+        "path = baseline_models()['sac']\n"
+        "mlp_opts = {**load_policy(path).env_kwargs, 'scenario': opts['scenario']}\n"
+        "out += _core.evaluate_mlp(Path(path).read_text(), json.dumps(mlp_opts), seeds)\n"
+        "print(json.dumps(out))\n"
+    )
+    runs = {}
+    for build, extra in (("detected", {}), ("baseline", {"GLIDER_GYM_NO_AVX2": "1"})):
+        env = {k: v for k, v in os.environ.items() if k != "GLIDER_GYM_NO_AVX2"}
+        res = subprocess.run([sys.executable, "-c", script], env={**env, **extra},
+                             capture_output=True, text=True, check=True)
+        runs[build] = json.loads(res.stdout)
+    assert len(runs["baseline"]) == 18
+    assert runs["detected"] == runs["baseline"]

@@ -301,7 +301,7 @@ impl GliderEnv {
         &self.state
     }
     pub fn time(&self) -> f64 {
-        self.n as f64 * self.cfg.physics_dt
+        substeps_f64(self.n) * self.cfg.physics_dt
     }
     pub fn steps(&self) -> u64 {
         self.steps
@@ -751,7 +751,7 @@ impl GliderEnv {
             pump_energy_j(du1, z, p.g),
             mass_drive_energy_j(du2, p.m_p, p.g),
         );
-        let t_end = self.n as f64 * dt;
+        let t_end = substeps_f64(self.n) * dt;
         let abs_err = (self.world.scenario.schedule[self.segment].depth_m - z).abs();
         self.cost.substep(t_end, dt, abs_err, energy.0, energy.1);
         if let Some(acc) = self.metrics.as_mut() {
@@ -772,7 +772,7 @@ impl GliderEnv {
             }
         }
         if term.is_some() {
-            self.termination_time = Some(self.n as f64 * dt);
+            self.termination_time = Some(substeps_f64(self.n) * dt);
         }
         (dp, dm, term)
     }
@@ -842,6 +842,15 @@ impl GliderEnv {
             pitch_reference: pitch,
         }
     }
+}
+
+/// A substep count as f64: the same value as `n as f64` (exact below 2⁵³ either way, and a
+/// count never reaches 2⁶³), through the signed conversion: one instruction where the unsigned
+/// one takes a five-instruction sequence on x86-64 before AVX-512 (two of them per substep).
+#[inline(always)]
+fn substeps_f64(n: u64) -> f64 {
+    debug_assert!(n < 1 << 53);
+    n as i64 as f64
 }
 
 /// The cache value that matches no state (NaN never equals θ's bits of a finite state).

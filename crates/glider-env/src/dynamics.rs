@@ -401,33 +401,19 @@ fn rk4_lanes_model<const SIGNED: bool>(
         c: &st.c0,
     };
     rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[0]);
-    lanes_axpy(&st.y, &k[0], 0.5 * h, ys);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    let at = LaneStage {
-        d: &st.d[1],
-        y: ys,
-        s: &s,
-        c: &c,
-    };
-    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[1]);
-    lanes_axpy(&st.y, &k[1], 0.5 * h, ys);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    let at = LaneStage {
-        d: &st.d[1],
-        y: ys,
-        s: &s,
-        c: &c,
-    };
-    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[2]);
-    lanes_axpy(&st.y, &k[2], h, ys);
-    let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
-    let at = LaneStage {
-        d: &st.d[2],
-        y: ys,
-        s: &s,
-        c: &c,
-    };
-    rhs_lanes::<SIGNED>(p, surface, st, at, &mut k[3]);
+    // stages 2, 3, 4: y + a·k_{i−1}, at the time whose d(t) is st.d[di]
+    for (i, (a, di)) in [(0.5 * h, 1), (0.5 * h, 1), (h, 2)].into_iter().enumerate() {
+        let (done, next) = k.split_at_mut(i + 1);
+        lanes_axpy(&st.y, &done[i], a, ys);
+        let (s, c) = lanes_stage_trig(&theta, &st.s0, &st.c0, &ys[THETA]);
+        let at = LaneStage {
+            d: &st.d[di],
+            y: ys,
+            s: &s,
+            c: &c,
+        };
+        rhs_lanes::<SIGNED>(p, surface, st, at, &mut next[0]);
+    }
     let h6 = h / 6.0;
     let [k1, k2, k3, k4] = &*k;
     for i in 0..6 {

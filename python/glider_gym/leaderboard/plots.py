@@ -18,7 +18,8 @@ import os
 import pickle
 import subprocess
 import sys
-import threading
+from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import TimeoutError as FutureTimeout
 from pathlib import Path
 from typing import Any, Callable
 
@@ -64,21 +65,16 @@ def write_plots(
     it while this process draws the others."""
     bar = progress_bar(len(suite.tracks) + 3, "plots", progress, unit="png")
     traces = trace_data(suite, results, board)
-    answer: list[list[tuple[str, bytes]] | None] = [None]
-    thread = None
-    if worker is not None:
-        thread = threading.Thread(target=lambda: answer.__setitem__(0, worker.render(traces)),
-                                  daemon=True)
-        thread.start()
-    pngs = _draw(lambda plt, save: _score_and_cost_figures(plt, suite, results, board, save),
-                 bar.update)
-    if thread is not None and worker is not None:
-        thread.join(worker.TIMEOUT_S)
-        if thread.is_alive():  # no answer in time: stopped (its read ends), drawn here
-            worker.close()
-            thread.join()
-            answer[0] = None
-    drawn = answer[0]
+    drawn: list[tuple[str, bytes]] | None = None
+    with ThreadPoolExecutor(max_workers=1) as waiting:
+        answer = waiting.submit(worker.render, traces) if worker is not None else None
+        pngs = _draw(lambda plt, save: _score_and_cost_figures(plt, suite, results, board, save),
+                     bar.update)
+        if answer is not None and worker is not None:
+            try:
+                drawn = answer.result(timeout=worker.TIMEOUT_S)
+            except FutureTimeout:  # no answer in time: stopped (its read ends), drawn here
+                worker.close()
     if drawn is None:  # no worker, or it failed: drawn here
         drawn = _draw(lambda plt, save: _trace_figures(plt, traces, save), bar.update)
     else:
@@ -95,9 +91,8 @@ def _draw(figures: Callable[[Any, Callable[..., None]], None],
           done: Callable[[int], Any] = lambda _n: None) -> list[tuple[str, bytes]]:
     """The PNGs (name, bytes) that `figures(plt, save)` draws, calling `save(fig, name)` for each
     figure (`layout=False`: its margins are already set)."""
+    import_matplotlib()
     import matplotlib
-
-    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     out: list[tuple[str, bytes]] = []
@@ -357,9 +352,7 @@ def import_matplotlib() -> None:
 
 def _serve() -> None:
     """The worker's side: import matplotlib, wait for the trace data, answer with the PNGs."""
-    import matplotlib
-
-    matplotlib.use("Agg")
+    import_matplotlib()
     import matplotlib.pyplot as plt
 
     # warm-up: a first figure loads the fonts and fills matplotlib's caches (0.2 s)

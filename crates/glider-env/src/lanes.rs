@@ -357,24 +357,29 @@ mod tests {
         );
     }
 
-    fn constant_mlp(obs_dim: usize, bias: f64) -> Mlp {
+    /// An exported policy with `layers` for `obs_dim` observations and one clipped action.
+    fn mlp_with(obs_dim: usize, layers: Value) -> Mlp {
         let doc = json!({
-            "format": crate::mlp::FORMAT, "format_version": 1, "name": "c", "algo": "ppo",
+            "format": crate::mlp::FORMAT, "format_version": 1, "name": "test", "algo": "ppo",
             "observation_space": {"shape": [obs_dim], "low": vec![-1e9; obs_dim],
                                   "high": vec![1e9; obs_dim]},
             "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
             "network": {"obs_scale": null, "obs_normalization": null, "output": "clip",
-                        "layers": [
-                            {"weight": vec![vec![0.01; obs_dim]; 4], "bias": [0.1, -0.2, 0.3, 0.0],
-                             "activation": "tanh"},
-                            {"weight": [[1.0, -1.0, 0.5, 2.0]], "bias": [bias],
-                             "activation": "identity"}]},
+                        "layers": layers},
         });
         Mlp::from_json(&doc).unwrap()
     }
 
-    /// The same for an exported policy at 100 substeps per step, including episodes that end
-    /// in the middle of a step (0.1.0's model, surfacing).
+    fn constant_mlp(obs_dim: usize, bias: f64) -> Mlp {
+        mlp_with(
+            obs_dim,
+            json!([
+                {"weight": vec![vec![0.01; obs_dim]; 4], "bias": [0.1, -0.2, 0.3, 0.0],
+                 "activation": "tanh"},
+                {"weight": [[1.0, -1.0, 0.5, 2.0]], "bias": [bias], "activation": "identity"}]),
+        )
+    }
+
     #[test]
     fn mlp_lanes_give_the_single_env_records() {
         let mut terminated = 0;
@@ -414,20 +419,13 @@ mod tests {
                 })
                 .collect()
         };
-        let doc = json!({
-            "format": crate::mlp::FORMAT, "format_version": 1, "name": "w", "algo": "sac",
-            "observation_space": {"shape": [obs_dim], "low": vec![-1e9; obs_dim],
-                                  "high": vec![1e9; obs_dim]},
-            "action_space": {"shape": [1], "low": [-1.0], "high": [1.0]},
-            "network": {"obs_scale": null, "obs_normalization": null, "output": "clip",
-                        "layers": [
-                            {"weight": w(40, obs_dim, 1), "bias": vec![0.05; 40],
-                             "activation": "relu"},
-                            {"weight": w(40, 40, 2), "bias": vec![-0.02; 40],
-                             "activation": "tanh"},
-                            {"weight": w(1, 40, 3), "bias": [0.3], "activation": "identity"}]},
-        });
-        Mlp::from_json(&doc).unwrap()
+        mlp_with(
+            obs_dim,
+            json!([
+                {"weight": w(40, obs_dim, 1), "bias": vec![0.05; 40], "activation": "relu"},
+                {"weight": w(40, 40, 2), "bias": vec![-0.02; 40], "activation": "tanh"},
+                {"weight": w(1, 40, 3), "bias": [0.3], "activation": "identity"}]),
+        )
     }
 
     /// The two builds of the lanes loop, the baseline and (on a CPU with it) AVX2, give the

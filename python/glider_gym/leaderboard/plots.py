@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from glider_gym.leaderboard.report import episode_cost
-from glider_gym.leaderboard.run import progress_bar
+from glider_gym.leaderboard.run import progress_bar, trace
 from glider_gym.leaderboard.store import atomic_write_bytes
 from glider_gym.suites import Suite
 
@@ -186,19 +186,18 @@ def _score_and_cost_figures(
 
 def trace_data(suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]],
                board: dict[str, Any]) -> dict[str, Any]:
-    """What the trace figures draw, as plain lists (sent to the worker): per track its name
-    and first seed, and per entry (in ranking order) the first seed's trace and how it ended."""
+    """What the trace figures draw (sent to the worker): per track its name and first seed,
+    and per entry (in ranking order) the first seed's trace (`run.trace`) and how it ended."""
     order = [r["entry"] for r in board["ranking"]]
     tracks = []
     for t in suite.tracks:
         rows = []
-        for name in order:
+        for j, name in enumerate(order):
             recs = results[name][t.name]
-            tr = recs[0].get("trace") if recs else None
+            tr = trace(recs)
             if tr is None:
                 continue
-            rows.append({"entry": name, "index": order.index(name),
-                         "t": list(tr["t"]), "z": list(tr["z"]), "target": list(tr["target"]),
+            rows.append({"entry": name, "index": j, **tr,
                          "terminated": bool(recs[0]["terminated"]),
                          "termination": recs[0]["termination"]})
         tracks.append({"name": t.name, "seed": t.seeds[0], "entries": rows})
@@ -207,7 +206,6 @@ def trace_data(suite: Suite, results: dict[str, dict[str, list[dict[str, Any]]]]
 
 def _trace_figures(plt: Any, data: dict[str, Any], save: Callable[..., None]) -> None:
     """depth_traces.png and error_traces.png: every entry over each track's first seed."""
-    import numpy as np
     from matplotlib.lines import Line2D
 
     tracks = data["tracks"]
@@ -234,7 +232,7 @@ def _trace_figures(plt: Any, data: dict[str, Any], save: Callable[..., None]) ->
             ended = 0  # annotations of ended episodes, stacked so that they do not overlap
             for row in t["entries"]:
                 name, j = row["entry"], row["index"]
-                tr = {key: np.asarray(row[key]) for key in ("t", "z", "target")}
+                tr = {key: row[key] for key in ("t", "z", "target")}
                 y = tr["z"] if kind == "depth" else tr["target"] - tr["z"]
                 (line,) = ax.plot(tr["t"], y, label=name, **style(j))
                 handles.setdefault(name, line)

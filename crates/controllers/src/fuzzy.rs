@@ -140,14 +140,27 @@ pub fn fuzzify(x: f64) -> Fuzzified {
 /// the (at most four) rules with a non-zero premise of `min(μ_e, μ_ec)`.
 #[inline]
 pub fn output_weights(table: &RuleTable, e: Fuzzified, ec: Fuzzified) -> [f64; 4] {
+    // Plain comparisons instead of `f64::min`/`max`, whose NaN handling costs two more
+    // instructions each: every membership here is a number in [0, 1] (`fuzzify` never
+    // returns NaN), where both give the same value.
+    let min = |a: f64, b: f64| if b < a { b } else { a };
+    let max = |a: f64, b: f64| if b > a { b } else { a };
+    let (e0, e1) = (1.0 - e.frac, e.frac);
+    let (c0, c1) = (1.0 - ec.frac, ec.frac);
+    // the four rules that can fire: (output set, strength)
+    let rules = [
+        (table[e.lo][ec.lo], min(e0, c0)),
+        (table[e.lo][ec.lo + 1], min(e0, c1)),
+        (table[e.lo + 1][ec.lo], min(e1, c0)),
+        (table[e.lo + 1][ec.lo + 1], min(e1, c1)),
+    ];
+    // Each set's strength from the rules that name it, in registers: writing `w[k]` at a
+    // data-dependent k and reading `w` back whole stalled on the store forwarding. Max over
+    // numbers ≥ +0 is exact and does not depend on the order.
     let mut w = [0.0_f64; 4];
-    let es = [(e.lo, 1.0 - e.frac), (e.lo + 1, e.frac)];
-    let cs = [(ec.lo, 1.0 - ec.frac), (ec.lo + 1, ec.frac)];
-    for &(i, mi) in &es {
-        for &(j, mj) in &cs {
-            let k = table[i][j].index();
-            // Branch-free max: which rule wins is data-dependent and mispredicts badly.
-            w[k] = w[k].max(mi.min(mj));
+    for (k, wk) in w.iter_mut().enumerate() {
+        for &(set, strength) in &rules {
+            *wk = max(*wk, if set.index() == k { strength } else { 0.0 });
         }
     }
     w
@@ -177,8 +190,10 @@ pub fn centroid(w: &[f64; 4]) -> f64 {
     // Products by constants instead of divisions: a division costs as much as the rest.
     const SIXTH: f64 = 1.0 / 6.0;
     let s = |x: f64| x - 0.5 * x * x;
+    // (weights are numbers in [0, 1]: a comparison is `f64::min` without its NaN handling)
+    let min = |a: f64, b: f64| if b < a { b } else { a };
     let overlap = |a: f64, b: f64| {
-        let c = a.min(b).min(0.5);
+        let c = min(min(a, b), 0.5);
         c - c * c
     };
     let [w0, w1, w2, w3] = *w;

@@ -343,6 +343,41 @@ def test_resume_training(tiny_models, tmp_path):
     assert load_policy(tmp_path / "ppo.zip").algo == "ppo"
 
 
+def test_off_policy_resume_loads_the_saved_replay_buffer(tmp_path):
+    first, second = tmp_path / "first", tmp_path / "second"
+    hp = _tiny_hparams("sac")
+    rec = gtrain.train("sac", hparams=hp, out_dir=first, command="pytest", export=False,
+                       save_replay_buffer=True)
+    saved = first / "sac.replay_buffer.pkl"
+    assert rec["replay_buffer"] == saved.name and saved.is_file()
+    from stable_baselines3.common.save_util import load_from_pkl
+
+    filled = load_from_pkl(saved)
+    n = filled.size() * filled.n_envs
+    assert n == rec["timesteps"] == 200  # every transition of the run (buffer of 1000)
+    rec2 = gtrain.train("sac", hparams=hp, out_dir=second, command="pytest resume", seed=8,
+                        timesteps=64, resume=first / "sac.zip", export=False,
+                        save_replay_buffer=True)
+    assert rec2["stages"][-1]["replay_buffer"] == {"loaded_from": str(saved), "transitions": n}
+    # the resumed run added its transitions to the loaded ones
+    resumed = load_from_pkl(second / "sac.replay_buffer.pkl")
+    assert resumed.size() * resumed.n_envs == n + 64
+    # without a saved buffer: a warning, and the stage says so
+    (second / "sac.replay_buffer.pkl").unlink(missing_ok=True)
+    with pytest.warns(UserWarning, match="empty replay buffer"):
+        rec3 = gtrain.train("sac", hparams=hp, out_dir=tmp_path / "third", seed=9,
+                            timesteps=64, resume=second / "sac.zip", export=False)
+    assert rec3["stages"][-1]["replay_buffer"] is None
+    # a buffer filled by another number of envs is refused with the number to use
+    with pytest.raises(ValueError, match="num-envs 2"):
+        gtrain.train("sac", hparams=hp, out_dir=tmp_path / "fourth", timesteps=64,
+                     num_envs=3, resume=first / "sac.zip", export=False)
+    # PPO has no replay buffer to save
+    with pytest.raises(ValueError, match="valid algorithms for it: sac, td3"):
+        gtrain.train("ppo", hparams=_tiny_hparams("ppo"), out_dir=tmp_path / "ppo",
+                     save_replay_buffer=True)
+
+
 def test_seed_schedule_hook_sets_every_episode_seed():
     from glider_gym.sb3 import GliderVecEnv
     from glider_gym.vector import GliderVectorEnv

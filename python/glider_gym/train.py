@@ -36,6 +36,12 @@ What a run does:
 - Writes `<out>/<algo>.zip` (the SB3 model) and `<out>/<algo>.record.json`: the command,
   seed, budget (timesteps), wall time, hyperparameters, env options, versions and the
   training seed range.
+- **Resuming** (`resume=MODEL.zip`, `--resume`) continues the model's training. SAC and TD3
+  learn from a replay buffer, which SB3 does not keep in the .zip: with
+  `save_replay_buffer=True` (`--save-replay-buffer`, as in rl-zoo3) a run also writes
+  `<out>/<algo>.replay_buffer.pkl`, and a resume loads the one beside MODEL.zip
+  (`<stem>.replay_buffer.pkl`) when it is there; without it the resumed run starts from an
+  empty buffer, with a warning. The record's stage says which (`replay_buffer`).
 """
 
 from __future__ import annotations
@@ -48,6 +54,7 @@ import platform
 import shlex
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -207,6 +214,34 @@ def versions() -> dict[str, str]:
     return out
 
 
+
+#: The algorithms that learn from a replay buffer (saved apart from the model by SB3).
+OFF_POLICY = ("sac", "td3")
+
+
+def replay_buffer_path(model_path: str | os.PathLike[str]) -> Path:
+    """Where the replay buffer of the model at `model_path` is kept: beside it, as
+    `<stem>.replay_buffer.pkl` (written by `train(..., save_replay_buffer=True)`)."""
+    p = Path(model_path)
+    return p.with_name(p.stem + ".replay_buffer.pkl")
+
+
+def _load_replay_buffer(model: Any, resume: Path, num_envs: int) -> dict[str, Any] | None:
+    """Load the replay buffer saved beside `resume` into `model`; what was loaded (None, with a
+    warning, when there is none)."""
+    path = replay_buffer_path(resume)
+    if not path.is_file():
+        warnings.warn(f"{path} not found: resuming with an empty replay buffer (save one with "
+                      f"--save-replay-buffer / save_replay_buffer=True)", stacklevel=3)
+        return None
+    model.load_replay_buffer(path)
+    buf = model.replay_buffer
+    if buf.n_envs != num_envs:
+        raise ValueError(f"{path}: the replay buffer was filled by {buf.n_envs} envs, this run "
+                         f"has num_envs={num_envs}; resume with --num-envs {buf.n_envs}")
+    return {"loaded_from": str(path), "transitions": int(buf.size()) * int(buf.n_envs)}
+
+
 def train(
     algo: str,
     *,
@@ -222,15 +257,21 @@ def train(
     resume: str | os.PathLike[str] | None = None,
     eval_every: int | None = None,
     max_wall_s: float | None = None,
+    save_replay_buffer: bool = False,
 ) -> dict[str, Any]:
     """Train `algo` and write `<out_dir>/<algo>.zip` and `<algo>.record.json` (and, with
     `export`, the dependency-free `<algo>.json` beside them). Returns the record.
 
     `resume`: continue training that model (same algorithm, env and `num_envs`) for another
     `timesteps`, with this run's seed for the new training episodes; the record lists every
-    stage (`stages`) and totals the budget and wall time."""
+    stage (`stages`) and totals the budget and wall time. SAC and TD3 resume with the replay
+    buffer saved beside the model (`save_replay_buffer`: write `<algo>.replay_buffer.pkl`;
+    see the module docs)."""
     called = time.perf_counter()  # the learning curve's clock: from the call, imports included
     algo = check_algo(algo)
+    if save_replay_buffer and algo not in OFF_POLICY:
+        raise ValueError(f"save_replay_buffer: {algo} is on-policy and keeps no replay buffer; "
+                         f"valid algorithms for it: {', '.join(OFF_POLICY)}")
     hp = copy.deepcopy(hparams) if isinstance(hparams, dict) else load_hparams(algo, hparams)
     if timesteps is not None:
         hp["timesteps"] = int(timesteps)
@@ -268,6 +309,7 @@ def train(
         mk["action_noise"] = NormalActionNoise(np.zeros(dim), float(hp["action_noise_std"])
                                                * np.ones(dim))
     previous: dict[str, Any] | None = None
+    buffer_info: dict[str, Any] | None = None
     if resume is None:
         model = cls("MlpPolicy", env, seed=run_seed, policy_kwargs=pk, verbose=verbose,
                     device="cpu", **mk)
@@ -280,6 +322,8 @@ def train(
         model = cls.load(resume, env=env, device="cpu", verbose=verbose)
         model.set_random_seed(run_seed)
         model._last_obs = None  # start the new stage from fresh episodes of this env
+        if algo in OFF_POLICY:
+            buffer_info = _load_replay_buffer(model, Path(resume), int(hp["num_envs"]))
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -299,12 +343,16 @@ def train(
 
     zip_path = out / f"{algo}.zip"
     model.save(zip_path)
+    if save_replay_buffer:
+        model.save_replay_buffer(replay_buffer_path(zip_path))
     returns = [float(ep["r"]) for ep in model.ep_info_buffer]
     lengths = [int(ep["l"]) for ep in model.ep_info_buffer]
     seeds_env = _find(env, "TrainingSeeds")
     stage = {"command": command or shlex.join([Path(sys.argv[0]).name, *sys.argv[1:]]),
              "seed": run_seed, "timesteps": int(hp["timesteps"]), "wall_time_s": round(wall, 1),
              "resumed_from": None if resume is None else str(resume)}
+    if resume is not None and algo in OFF_POLICY:
+        stage["replay_buffer"] = buffer_info
     if previous is not None and not previous.get("stages"):
         previous["stages"] = [{k: previous.get(k) for k in ("command", "seed", "wall_time_s")}
                               | {"timesteps": previous.get("budget_timesteps"),
@@ -336,6 +384,7 @@ def train(
             "note": "the last (up to 100) training episodes, unscaled env returns",
         },
         "learning_curve": curve.summary() if curve is not None else None,
+        "replay_buffer": replay_buffer_path(zip_path).name if save_replay_buffer else None,
         "versions": versions(),
         "created_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
     }
@@ -410,7 +459,8 @@ def _cmd_train(args: argparse.Namespace) -> int:
     rec = train(args.algo, timesteps=args.timesteps, seed=args.seed, hparams=args.hparams,
                 out_dir=args.out, num_envs=args.num_envs, torch_threads=args.threads,
                 command=command, verbose=args.verbose, export=not args.no_export,
-                resume=args.resume, eval_every=args.eval_every, max_wall_s=args.max_wall_s)
+                resume=args.resume, eval_every=args.eval_every, max_wall_s=args.max_wall_s,
+                save_replay_buffer=args.save_replay_buffer)
     lc = rec.get("learning_curve")
     if lc:
         beat = lc["time_to_beat_reference_s"]
@@ -453,7 +503,10 @@ def add_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--threads", type=int, default=1, help="torch threads (default: 1)")
     p.add_argument("--no-export", action="store_true", help="do not write OUT/ALGO.json")
     p.add_argument("--resume", default=None, metavar="MODEL.zip",
-                   help="continue training this model (with its record) for --timesteps more")
+                   help="continue training this model (with its record) for --timesteps more; "
+                   "SAC/TD3 also load the replay buffer saved beside it, if any")
+    p.add_argument("--save-replay-buffer", action="store_true",
+                   help="SAC/TD3: also write OUT/ALGO.replay_buffer.pkl, for a later --resume")
     p.add_argument("--eval-every", type=int, default=None, metavar="STEPS",
                    help="evaluate on the validation worlds every STEPS env steps and write "
                    "OUT/ALGO.curve.csv (glider_gym.curves), keep the best-scoring model in "

@@ -14,7 +14,10 @@ one is this checkout, whose extension must be built the same way (`bash scripts/
 without the LTO override; `--build-new` does it). Each round runs the old and the new command
 one after the other, each a fresh process into a fresh empty `--out` (no cached results), with
 the same environment (`RAYON_NUM_THREADS` unset: all cores); the table shows every round and
-the best, and the ratio old / new of the best times.
+the best, and the ratio old / new of the best times. Each run's CPU time (user + sys of the
+process and everything it waited for, the plot worker included: `getrusage(RUSAGE_CHILDREN)`)
+is printed beside its wall time: on N cores a job cannot take less than its CPU time / N, which
+says whether a job is short of work or of overlap.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -34,6 +38,16 @@ REPO = Path(__file__).resolve().parent.parent
 
 def run(cmd: list[str], cwd: Path, env: dict[str, str] | None = None) -> None:
     subprocess.run(cmd, cwd=cwd, env=env, check=True)
+
+
+def children_cpu_s() -> float:
+    """User + sys seconds of this process's finished children (and theirs) so far."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+#: CPU seconds of the last `time_native_part` / `time_main_job` run.
+LAST_CPU_S: list[float] = [0.0]
 
 
 def prepare_old(tree: Path, commit: str, build: bool) -> None:
@@ -106,8 +120,10 @@ def time_native_part(python: str, suite: str) -> float:
     """Seconds of the new job's native episodes alone (`NATIVE_PART`), in a fresh process."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(REPO / "python")
+    cpu = children_cpu_s()
     out = subprocess.run([python, "-c", NATIVE_PART, suite], cwd=REPO, env=env, check=True,
                          capture_output=True, text=True).stdout
+    LAST_CPU_S[0] = children_cpu_s() - cpu
     return float(out.strip().splitlines()[-1])
 
 
@@ -121,10 +137,12 @@ def time_main_job(tree: Path, python: str, substeps: list[int] | None = None,
     env["MPLBACKEND"] = "Agg"
     with tempfile.TemporaryDirectory(prefix="bench-lb-") as tmp:
         out = Path(tmp) / "leaderboard"
+        cpu = children_cpu_s()
         start = time.perf_counter()
         subprocess.run([python, "-m", "glider_gym.cli", "--out", str(out), "--no-progress"],
                        cwd=tmp, env=env, check=True, stdout=subprocess.DEVNULL)
         elapsed = time.perf_counter() - start
+        LAST_CPU_S[0] = children_cpu_s() - cpu
         if not (out / "leaderboard.json").exists() or not (out / "depth_traces.png").exists():
             raise RuntimeError(f"{tree}: the main job did not write its leaderboard and plots")
         if substeps is not None:
@@ -154,6 +172,7 @@ def main(argv: list[str] | None = None) -> int:
         env = {k: v for k, v in os.environ.items() if not k.startswith("CARGO_PROFILE_")}
         run(["bash", "scripts/dev-build.sh"], REPO, env)
     times: dict[str, list[float]] = {"old": [], "new": []}
+    cpu: dict[str, list[float]] = {"old": [], "new": [], "native": []}
     substeps: list[int] = []
     floors: list[float] = []
     floors_ctl: list[float] = []
@@ -164,10 +183,12 @@ def main(argv: list[str] | None = None) -> int:
             t = time_main_job(tree, args.python, substeps if name == "new" else None,
                               suite_name if name == "new" else None)
             times[name].append(t)
-            print(f"round {r + 1}: {name:3s} {t:6.1f} s", flush=True)
+            cpu[name].append(LAST_CPU_S[0])
+            print(f"round {r + 1}: {name:3s} {t:6.1f} s  (CPU {cpu[name][-1]:.1f} s)", flush=True)
         natives.append(time_native_part(args.python, suite_name[0]))
-        print(f"round {r + 1}: the new job's native episodes alone {natives[-1]:6.1f} s",
-              flush=True)
+        cpu["native"].append(LAST_CPU_S[0])
+        print(f"round {r + 1}: the new job's native episodes alone {natives[-1]:6.1f} s  "
+              f"(CPU {cpu['native'][-1]:.1f} s)", flush=True)
         floor = rk4_floor(substeps[-1])
         floors.append(floor["wall_s_all_threads"])
         print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({substeps[-1]:,} bare RK4 substeps on "
@@ -181,18 +202,21 @@ def main(argv: list[str] | None = None) -> int:
     cpus = os.cpu_count()
     print(f"\n`glider-gym` main job, best of {args.rounds} rounds, {cpus} CPUs, "
           f"{shutil.which(args.python) or args.python}")
-    print(f"| version | seconds (best) | rounds |\n|---|---|---|")
-    print(f"| {args.old_commit} (0.1.0) | {best_old:.1f} | "
-          f"{', '.join(f'{t:.1f}' for t in times['old'])} |")
-    print(f"| this checkout | {best_new:.1f} | {', '.join(f'{t:.1f}' for t in times['new'])} |")
+    def rounds(xs: list[float]) -> str:
+        return ", ".join(f"{x:.1f}" for x in xs)
+
+    print("| version | seconds (best) | rounds | CPU seconds, each round |\n|---|---|---|---|")
+    print(f"| {args.old_commit} (0.1.0) | {best_old:.1f} | {rounds(times['old'])} | "
+          f"{rounds(cpu['old'])} |")
+    print(f"| this checkout | {best_new:.1f} | {rounds(times['new'])} | {rounds(cpu['new'])} |")
     print(f"| the new job's native episodes alone (its `_core` calls, two in flight, without "
-          f"the records, files, summary or plots) | {min(natives):.1f} | "
-          f"{', '.join(f'{t:.1f}' for t in natives)} |")
+          f"the records, files, summary or plots) | {min(natives):.1f} | {rounds(natives)} | "
+          f"{rounds(cpu['native'])} |")
     print(f"| floor: the new job's {substeps[-1]:,} physics substeps as bare RK4 (no controller, "
-          f"metrics, Python) | {min(floors):.1f} | {', '.join(f'{t:.1f}' for t in floors)} |")
+          f"metrics, Python) | {min(floors):.1f} | {rounds(floors)} | |")
     print(f"| floor with the reference controllers: the same, half of it with PID, LADRC or "
           f"FLADRC in closed loop at every substep | {min(floors_ctl):.1f} | "
-          f"{', '.join(f'{t:.1f}' for t in floors_ctl)} |")
+          f"{rounds(floors_ctl)} | |")
     print(f"\nspeed-up old / new: {best_old / best_new:.2f}x (target >= 3x; new < 20 s on 2 "
           "cores)")
     print(f"the most any implementation of this suite could reach, old / floor: "
@@ -205,6 +229,10 @@ def main(argv: list[str] | None = None) -> int:
     print(f"of the new job's {best_new:.1f} s, its native episodes alone take {min(natives):.1f} "
           f"s; the rest ({best_new - min(natives):.1f} s) is the interpreter and imports, the "
           "records' parsing, fingerprints and files, the summary and the plots")
+    new_cpu, native_cpu = min(cpu["new"]), min(cpu["native"])
+    print(f"in CPU time the new job takes {new_cpu:.1f} s ({new_cpu / cpus:.1f} s on {cpus} "
+          f"cores if perfectly overlapped), its native episodes {native_cpu:.1f} s; 3x on "
+          f"{cpus} cores allows at most {cpus * best_old / 3:.1f} CPU seconds")
     return 0
 
 

@@ -308,10 +308,13 @@ class PlotWorker:
         # run from the directory this package was imported from: `-m` puts it first on the
         # child's path, so the child imports this same glider_gym
         root = Path(__file__).resolve().parents[2]
+        # one BLAS thread: the drawing does no linear algebra, and OpenBLAS starting a thread
+        # per core at numpy's import took 0.08 CPU-s of the cores the episodes run on
+        env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
         try:
             proc = subprocess.Popen([sys.executable, "-m", "glider_gym.leaderboard.plots"],
                                     stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                    stderr=subprocess.DEVNULL, cwd=root)
+                                    stderr=subprocess.DEVNULL, cwd=root, env=env)
         except OSError:
             return None
         return cls(proc)

@@ -449,6 +449,18 @@ mod tests {
                     .collect::<Vec<_>>()
                     .join("\n")
             }
+            fn assert_builds_agree(
+                proto: &GliderEnv,
+                p: &impl LanePolicy,
+                seeds: &[u64],
+                what: &str,
+            ) {
+                assert_eq!(
+                    records(Isa::Baseline, proto, p, seeds),
+                    records(Isa::Avx2, proto, p, seeds),
+                    "{what}"
+                );
+            }
             let mut compared = 0;
             for (what, opts, n) in worlds() {
                 let seeds: Vec<u64> = (0..n.min(8)).collect();
@@ -456,23 +468,13 @@ mod tests {
                 let proto = GliderEnv::new(reference_config(&cfg).unwrap()).unwrap();
                 for name in ["pid", "ladrc", "fladrc"] {
                     let p = ReferencePolicy::new(name, &Value::Null, [-0.5, 0.5]).unwrap();
-                    let base = records(Isa::Baseline, &proto, &p, &seeds);
-                    assert_eq!(
-                        base,
-                        records(Isa::Avx2, &proto, &p, &seeds),
-                        "{what}, {name}"
-                    );
+                    assert_builds_agree(&proto, &p, &seeds, &format!("{what}, {name}"));
                     compared += 1;
                 }
                 let proto = GliderEnv::new(cfg.clone()).unwrap();
                 let mlp = wide_mlp(proto.obs_dim());
                 let actor = MlpActor::new(&mlp);
-                let base = records(Isa::Baseline, &proto, &actor, &seeds);
-                assert_eq!(
-                    base,
-                    records(Isa::Avx2, &proto, &actor, &seeds),
-                    "{what}, mlp"
-                );
+                assert_builds_agree(&proto, &actor, &seeds, &format!("{what}, mlp"));
                 compared += 1;
             }
             assert_eq!(compared, 16);

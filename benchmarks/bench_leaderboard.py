@@ -17,7 +17,9 @@ the same environment (`RAYON_NUM_THREADS` unset: all cores); the table shows eve
 the best, and the ratio old / new of the best times. Each run's CPU time (user + sys of the
 process and everything it waited for, the plot worker included: `getrusage(RUSAGE_CHILDREN)`)
 is printed beside its wall time: on N cores a job cannot take less than its CPU time / N, which
-says whether a job is short of work or of overlap.
+says whether a job is short of work or of overlap. The physics substeps each job integrated are
+counted from its episode records (0.1.0's terminated episodes end early), and the ratio per
+simulated substep printed for reading; the target is the ratio of the jobs.
 """
 
 from __future__ import annotations
@@ -61,14 +63,19 @@ def prepare_old(tree: Path, commit: str, build: bool) -> None:
         run(["bash", "scripts/dev-build.sh"], tree, env)
 
 
-def count_substeps(out: Path, physics_dt: float) -> int:
-    """Physics substeps the main job simulated: every recorded episode's simulated time / dt."""
-    total = 0.0
+def count_substeps(out: Path, physics_dt: float) -> tuple[int, int, int]:
+    """(physics substeps, episodes, terminated episodes) of a main job's records: every
+    recorded episode's simulated time / dt (0.1.0's records give it as `final_state.t`)."""
+    total, episodes, terminated = 0.0, 0, 0
     for path in (out / "episodes").glob("*/*.jsonl"):
         for line in path.read_text().splitlines():
             if line.strip():
-                total += json.loads(line)["sim_time_s"] / physics_dt
-    return round(total)
+                rec = json.loads(line)
+                t = rec["sim_time_s"] if "sim_time_s" in rec else rec["final_state"]["t"]
+                total += t / physics_dt
+                episodes += 1
+                terminated += bool(rec["terminated"])
+    return round(total), episodes, terminated
 
 
 def rk4_floor(substeps: int, controllers: bool = False) -> dict:
@@ -127,11 +134,11 @@ def time_native_part(python: str, suite: str) -> float:
     return float(out.strip().splitlines()[-1])
 
 
-def time_main_job(tree: Path, python: str, substeps: list[int] | None = None,
+def time_main_job(tree: Path, python: str, substeps: list[tuple[int, int, int]] | None = None,
                   suite: list[str] | None = None) -> float:
     """Seconds of `glider-gym` (no arguments: the main job) from a fresh process, fresh --out.
-    With `substeps`, appends the number of physics substeps the run simulated; with `suite`,
-    the name of the suite it ran."""
+    With `substeps`, appends what `count_substeps` says of the run; with `suite`, the name of
+    the suite it ran."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(tree / "python")
     env["MPLBACKEND"] = "Agg"
@@ -148,7 +155,9 @@ def time_main_job(tree: Path, python: str, substeps: list[int] | None = None,
         if substeps is not None:
             board = json.loads((out / "leaderboard.json").read_text())
             suite_file = tree / "python" / "glider_gym" / "suites" / f"{board['suite']['name']}.json"
-            dt = float(json.loads(suite_file.read_text())["env"]["physics_dt"])
+            # 0.1.0's standard-v0 left physics_dt to its default, 0.01 s
+            pinned = json.loads(suite_file.read_text()).get("env", {})
+            dt = float(pinned.get("physics_dt", 0.01))
             substeps.append(count_substeps(out, dt))
         if suite is not None:
             suite.append(json.loads((out / "leaderboard.json").read_text())["suite"]["name"])
@@ -173,14 +182,15 @@ def main(argv: list[str] | None = None) -> int:
         run(["bash", "scripts/dev-build.sh"], REPO, env)
     times: dict[str, list[float]] = {"old": [], "new": []}
     cpu: dict[str, list[float]] = {"old": [], "new": [], "native": []}
-    substeps: list[int] = []
+    substeps: list[tuple[int, int, int]] = []
+    old_substeps: list[tuple[int, int, int]] = []
     floors: list[float] = []
     floors_ctl: list[float] = []
     natives: list[float] = []
     suite_name: list[str] = []
     for r in range(args.rounds):
         for name, tree in (("old", old), ("new", REPO)):
-            t = time_main_job(tree, args.python, substeps if name == "new" else None,
+            t = time_main_job(tree, args.python, substeps if name == "new" else old_substeps,
                               suite_name if name == "new" else None)
             times[name].append(t)
             cpu[name].append(LAST_CPU_S[0])
@@ -189,12 +199,13 @@ def main(argv: list[str] | None = None) -> int:
         cpu["native"].append(LAST_CPU_S[0])
         print(f"round {r + 1}: the new job's native episodes alone {natives[-1]:6.1f} s  "
               f"(CPU {cpu['native'][-1]:.1f} s)", flush=True)
-        floor = rk4_floor(substeps[-1])
+        n_substeps = substeps[-1][0]
+        floor = rk4_floor(n_substeps)
         floors.append(floor["wall_s_all_threads"])
-        print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({substeps[-1]:,} bare RK4 substeps on "
+        print(f"round {r + 1}: floor {floors[-1]:6.1f} s  ({n_substeps:,} bare RK4 substeps on "
               f"{floor['threads']} threads, {floor['ns_per_substep_1_thread']:.0f} ns each on "
               "one)", flush=True)
-        floor = rk4_floor(substeps[-1], controllers=True)
+        floor = rk4_floor(n_substeps, controllers=True)
         floors_ctl.append(floor["wall_s_all_threads"])
         print(f"round {r + 1}: floor with the reference controllers {floors_ctl[-1]:6.1f} s",
               flush=True)
@@ -212,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| the new job's native episodes alone (its `_core` calls, two in flight, without "
           f"the records, files, summary or plots) | {min(natives):.1f} | {rounds(natives)} | "
           f"{rounds(cpu['native'])} |")
-    print(f"| floor: the new job's {substeps[-1]:,} physics substeps as bare RK4 (no controller, "
+    print(f"| floor: the new job's {n_substeps:,} physics substeps as bare RK4 (no controller, "
           f"metrics, Python) | {min(floors):.1f} | {rounds(floors)} | |")
     print(f"| floor with the reference controllers: the same, half of it with PID, LADRC or "
           f"FLADRC in closed loop at every substep | {min(floors_ctl):.1f} | "
@@ -229,6 +240,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"of the new job's {best_new:.1f} s, its native episodes alone take {min(natives):.1f} "
           f"s; the rest ({best_new - min(natives):.1f} s) is the interpreter and imports, the "
           "records' parsing, fingerprints and files, the summary and the plots")
+    (n_old, eps_old, lost_old), (n_new, eps_new, lost_new) = old_substeps[-1], substeps[-1]
+    print(f"the jobs' physics: 0.1.0's {n_old:,} substeps ({lost_old} of its {eps_old} episodes "
+          f"terminated early), this checkout's {n_new:,} ({lost_new} of {eps_new}): the new job "
+          f"simulates {n_new / n_old:.2f}x as much; per simulated substep, old / new = "
+          f"{best_old / n_old / (best_new / n_new):.2f}x (for reading only: the target is the "
+          "ratio of the jobs)")
     new_cpu, native_cpu = min(cpu["new"]), min(cpu["native"])
     print(f"in CPU time the new job takes {new_cpu:.1f} s ({new_cpu / cpus:.1f} s on {cpus} "
           f"cores if perfectly overlapped), its native episodes {native_cpu:.1f} s; 3x on "

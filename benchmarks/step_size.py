@@ -2,12 +2,12 @@
 
 Half the main job's physics substeps would go with a physics step of 0.02 s, but the three
 reference controllers step the env at every substep (their control period is the physics step)
-and were designed for h = 0.01 s (Table 4). This script flies each on paper-case2 (standard-v1's
-model) at 0.01 s and at 0.02 s, the second with the controller's own period set to match
-(`h` for LADRC and FLADRC, `dt` for PID) and also left at 0.01 s, and prints the episode cost J
-(= −return), arrival, overshoot, hold RMS and energy; then the poles of the explicit-Euler LESO
-of eq. (8) at each h, for both observers' gains. Not a test: the figures it prints are quoted in
-benchmarks/README.md.
+and were designed for h = 0.01 s (Table 4). This script flies each on standard-v1's paper-case2
+track (every option the suite pins) at 0.01 s and at 0.02 s, the second with the controller's
+own period set to match (`h` for LADRC and FLADRC, `dt` for PID) and also left at 0.01 s, and
+prints the episode cost J (= −return), arrival, overshoot, hold RMS and energy; then the poles
+of the explicit-Euler LESO of eq. (8) at each h, for both observers' gains. Not a test: the
+figures it prints are quoted in benchmarks/README.md.
 
     python benchmarks/step_size.py
 """
@@ -16,9 +16,11 @@ from __future__ import annotations
 import numpy as np
 
 from glider_gym import policies, rollout
+from glider_gym.suites import load_suite
 
-#: standard-v1's model (signed drag, floating surface) on the paper's fixed case-2 world
-MODEL = {"drag": "signed", "surface": "float"}
+
+def _fmt(v: float | None, spec: str) -> str:
+    return "never" if v is None else format(v, spec)
 
 
 def leso_poles(cfg: dict[str, float], h: float) -> np.ndarray:
@@ -30,6 +32,10 @@ def leso_poles(cfg: dict[str, float], h: float) -> np.ndarray:
 
 
 def main() -> None:
+    # standard-v1's paper-case2 track with every option it pins, the physics step aside
+    options = load_suite("standard-v1").track("paper-case2").env_options()
+    options.pop("physics_dt")
+    scenario = options.pop("scenario")
     cases = [("PID", "dt"), ("LADRC", "h"), ("FLADRC", "h")]
     print("paper-case2 (standard-v1 model), one episode each; J = -return")
     print(f"{'controller':10} {'physics':>8} {'controller period':>18} {'J':>9} {'arrival s':>9} "
@@ -38,15 +44,11 @@ def main() -> None:
         cls = getattr(policies, name)
         for dt, period in [(0.01, 0.01), (0.02, 0.02), (0.02, 0.01)]:
             pol = cls(**({key: period} if period != 0.01 else {}))
-            ep = rollout(pol, "paper-case2", seeds=[0], physics_dt=dt, model=MODEL)[0]
+            ep = rollout(pol, scenario, seeds=[0], physics_dt=dt, **options)[0]
             m = ep.metrics["total"]
-
-            def f(v: float | None, spec: str) -> str:
-                return "never" if v is None else format(v, spec)
-
             print(f"{name:10} {dt:>8.2f} {period:>18.2f} {-ep.episode_return:>9.2f} "
-                  f"{f(m['arrival_time_s'], '.1f'):>9} {f(m['overshoot_m'], '.3f'):>11} "
-                  f"{f(m['hold_rms_m'], '.3f'):>10} {m['energy_j']:>15.0f}")
+                  f"{_fmt(m['arrival_time_s'], '.1f'):>9} {_fmt(m['overshoot_m'], '.3f'):>11} "
+                  f"{_fmt(m['hold_rms_m'], '.3f'):>10} {m['energy_j']:>15.0f}")
     print()
     print("LESO error-map eigenvalues (explicit Euler); the observer diverges if any |λ| > 1")
     for name in ["LADRC", "FLADRC"]:

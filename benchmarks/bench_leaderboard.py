@@ -48,10 +48,6 @@ def children_cpu_s() -> float:
     return r.ru_utime + r.ru_stime
 
 
-#: CPU seconds of the last `time_native_part` / `time_main_job` run.
-LAST_CPU_S: list[float] = [0.0]
-
-
 def prepare_old(tree: Path, commit: str, build: bool) -> None:
     if not (tree / "python" / "glider_gym").is_dir():
         tree.parent.mkdir(parents=True, exist_ok=True)
@@ -123,22 +119,22 @@ print(time.perf_counter() - start)
 """
 
 
-def time_native_part(python: str, suite: str) -> float:
-    """Seconds of the new job's native episodes alone (`NATIVE_PART`), in a fresh process."""
+def time_native_part(python: str, suite: str) -> tuple[float, float]:
+    """(wall, CPU) seconds of the new job's native episodes alone (`NATIVE_PART`), in a fresh
+    process."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(REPO / "python")
     cpu = children_cpu_s()
     out = subprocess.run([python, "-c", NATIVE_PART, suite], cwd=REPO, env=env, check=True,
                          capture_output=True, text=True).stdout
-    LAST_CPU_S[0] = children_cpu_s() - cpu
-    return float(out.strip().splitlines()[-1])
+    return float(out.strip().splitlines()[-1]), children_cpu_s() - cpu
 
 
 def time_main_job(tree: Path, python: str, substeps: list[tuple[int, int, int]] | None = None,
-                  suite: list[str] | None = None) -> float:
-    """Seconds of `glider-gym` (no arguments: the main job) from a fresh process, fresh --out.
-    With `substeps`, appends what `count_substeps` says of the run; with `suite`, the name of
-    the suite it ran."""
+                  suite: list[str] | None = None) -> tuple[float, float]:
+    """(wall, CPU) seconds of `glider-gym` (no arguments: the main job) from a fresh process,
+    fresh --out. With `substeps`, appends what `count_substeps` says of the run; with `suite`,
+    the name of the suite it ran."""
     env = {k: v for k, v in os.environ.items() if k != "RAYON_NUM_THREADS"}
     env["PYTHONPATH"] = str(tree / "python")
     env["MPLBACKEND"] = "Agg"
@@ -149,7 +145,7 @@ def time_main_job(tree: Path, python: str, substeps: list[tuple[int, int, int]] 
         subprocess.run([python, "-m", "glider_gym.cli", "--out", str(out), "--no-progress"],
                        cwd=tmp, env=env, check=True, stdout=subprocess.DEVNULL)
         elapsed = time.perf_counter() - start
-        LAST_CPU_S[0] = children_cpu_s() - cpu
+        cpu_s = children_cpu_s() - cpu
         if not (out / "leaderboard.json").exists() or not (out / "depth_traces.png").exists():
             raise RuntimeError(f"{tree}: the main job did not write its leaderboard and plots")
         if substeps is not None:
@@ -161,7 +157,7 @@ def time_main_job(tree: Path, python: str, substeps: list[tuple[int, int, int]] 
             substeps.append(count_substeps(out, dt))
         if suite is not None:
             suite.append(json.loads((out / "leaderboard.json").read_text())["suite"]["name"])
-    return elapsed
+    return elapsed, cpu_s
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -190,13 +186,15 @@ def main(argv: list[str] | None = None) -> int:
     suite_name: list[str] = []
     for r in range(args.rounds):
         for name, tree in (("old", old), ("new", REPO)):
-            t = time_main_job(tree, args.python, substeps if name == "new" else old_substeps,
-                              suite_name if name == "new" else None)
+            t, cpu_s = time_main_job(tree, args.python,
+                                     substeps if name == "new" else old_substeps,
+                                     suite_name if name == "new" else None)
             times[name].append(t)
-            cpu[name].append(LAST_CPU_S[0])
+            cpu[name].append(cpu_s)
             print(f"round {r + 1}: {name:3s} {t:6.1f} s  (CPU {cpu[name][-1]:.1f} s)", flush=True)
-        natives.append(time_native_part(args.python, suite_name[0]))
-        cpu["native"].append(LAST_CPU_S[0])
+        t, cpu_s = time_native_part(args.python, suite_name[0])
+        natives.append(t)
+        cpu["native"].append(cpu_s)
         print(f"round {r + 1}: the new job's native episodes alone {natives[-1]:6.1f} s  "
               f"(CPU {cpu['native'][-1]:.1f} s)", flush=True)
         n_substeps = substeps[-1][0]

@@ -214,7 +214,6 @@ def versions() -> dict[str, str]:
     return out
 
 
-
 #: The algorithms that learn from a replay buffer (saved apart from the model by SB3).
 OFF_POLICY = ("sac", "td3")
 

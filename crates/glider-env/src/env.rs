@@ -772,7 +772,7 @@ impl GliderEnv {
             }
         }
         if term.is_some() {
-            self.termination_time = Some(substeps_f64(self.n) * dt);
+            self.termination_time = Some(t_end);
         }
         (dp, dm, term)
     }

@@ -380,6 +380,8 @@ mod tests {
         )
     }
 
+    /// The same for an exported policy at 100 substeps per step, including episodes that end
+    /// in the middle of a step (0.1.0's model, surfacing).
     #[test]
     fn mlp_lanes_give_the_single_env_records() {
         let mut terminated = 0;

@@ -232,24 +232,23 @@ def _trace_figures(plt: Any, data: dict[str, Any], save: Callable[..., None]) ->
             ended = 0  # annotations of ended episodes, stacked so that they do not overlap
             for row in t["entries"]:
                 name, j = row["entry"], row["index"]
-                tr = {key: row[key] for key in ("t", "z", "target")}
-                y = tr["z"] if kind == "depth" else tr["target"] - tr["z"]
-                (line,) = ax.plot(tr["t"], y, label=name, **style(j))
+                y = row["z"] if kind == "depth" else row["target"] - row["z"]
+                (line,) = ax.plot(row["t"], y, label=name, **style(j))
                 handles.setdefault(name, line)
                 if row["terminated"]:  # where and why the episode ended
                     yend = float(y[-1]) if kind == "depth" else max(
                         -ERROR_RANGE_M, min(ERROR_RANGE_M, float(y[-1])))
-                    ax.plot([tr["t"][-1]], [yend], marker="X", ms=8, color=style(j)["color"],
+                    ax.plot([row["t"][-1]], [yend], marker="X", ms=8, color=style(j)["color"],
                             mec="k", ls="none")
                     reason = str(row["termination"]).replace("_", " ")
-                    ax.annotate(f"{name}: {reason} at {tr['t'][-1]:.0f} s", (tr["t"][-1], yend),
+                    ax.annotate(f"{name}: {reason} at {row['t'][-1]:.0f} s", (row["t"][-1], yend),
                                 textcoords="offset points", xytext=(6, 4 + 10 * ended),
                                 fontsize=7, color=style(j)["color"])
                     ended += 1
                     handles.setdefault("episode ended (terminated)", Line2D(
                         [], [], marker="X", ms=8, color="grey", mec="k", ls="none"))
-                if target is None or len(tr["t"]) > len(target["t"]):
-                    target = tr  # the longest episode shows the most of the reference
+                if target is None or len(row["t"]) > len(target["t"]):
+                    target = row  # the longest episode shows the most of the reference
             if kind == "depth":
                 if target is not None:
                     (tl,) = ax.plot(target["t"], target["target"], "k", lw=0.8, alpha=0.6,

@@ -95,6 +95,57 @@ def test_cli_leaderboard_end_to_end(tiny_run, capsys):
     assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 4 * 4
 
 
+def test_results_files_hold_each_records_python_canonical_json(tiny_run):
+    """The lines the core writes (`_core.leaderboard_lines`) are, byte for byte, what Python's
+    `canonical_json` gives for the parsed record, with the fingerprint `fingerprint` computes:
+    every record of a run with a reference controller and Python-driven callables."""
+    from glider_gym.suites import canonical_json
+
+    n = 0
+    for path in sorted((Path(tiny_run) / "episodes").glob("*/*.jsonl")):
+        for line in path.read_text(encoding="utf-8").splitlines():
+            rec = json.loads(line)
+            assert canonical_json(rec) == line, path
+            assert lb.fingerprint(rec) == rec["fingerprint"], path
+            n += 1
+    assert n == 16
+
+
+def test_leaderboard_lines_are_pythons_for_any_json(tmp_path):
+    """`leaderboard_lines` agrees with Python's `leaderboard_record` + `canonical_json` on the
+    core's records of an exported policy (with its trace) and on values a record could hold:
+    random finite doubles of every magnitude (random bit patterns), integers, strings with
+    control and non-ASCII characters, nesting, and a stale fingerprint (replaced)."""
+    from glider_gym.suites import canonical_json
+
+    track = load_suite(TINY).track("short-random")
+    mlp = (Path(lb.__file__).parents[1] / "models" / "sac.json").read_text()
+    raw, tr = lb.run._mlp_raw(None, mlp, track.env_options(), [5, 6], trace=True)
+    assert tr is not None and len(tr["t"]) > 10
+    rng = np.random.default_rng(0)
+    bits = rng.integers(0, 2**63, size=20000, dtype=np.uint64)
+    bits[::2] |= np.uint64(1) << np.uint64(63)  # negative half of them
+    doubles = [float(x) for x in bits.view(np.float64) if np.isfinite(x)]
+    doubles += [0.0, -0.0, 1e16, 1e15, 1e-4, 1e-5, 5e-324, 1.7976931348623157e308, 600.0]
+    odd = {"fingerprint": "stale", "seed": 2**63 + 5, "steps": -3, "xs": doubles,
+           "s": "a\"b\\c\n\t\x01\x1f\x7f é ∂ 😀", "nested": {"z": [None, True, False, []],
+                                                          "a": {}}}
+    raw.append(json.dumps(odd))
+    chunk = (0, 3)
+    lines = lb.leaderboard_lines("e", track, chunk, raw, tr)
+    want = [canonical_json(lb.leaderboard_record("e", track, chunk, json.loads(r),
+                                                 tr if k == 0 else None))
+            for k, r in enumerate(raw)]
+    assert len(lines) == 3 and "trace" in json.loads(lines[0]) and "trace" not in json.loads(
+        lines[1])
+    for got, exp in zip(lines, want):
+        assert got == exp
+    with pytest.raises(ValueError, match="episode record.*expected a JSON object, got an array"):
+        lb.leaderboard_lines("e", track, chunk, ["[1, 2]"])
+    with pytest.raises(ValueError, match="invalid JSON for episode record"):
+        lb.leaderboard_lines("e", track, chunk, ["{"])
+
+
 def test_same_worlds_for_every_entry(tiny_run):
     out = tiny_run
     for track in ("short-dive", "short-random"):

@@ -65,6 +65,101 @@ pub fn world_sha256(world: &World) -> Result<String> {
     Ok(sha256_hex(&canonical_json(world)?))
 }
 
+/// A float as Python's `repr` writes it (and so `json.dumps`): the shortest digits that read
+/// back as the same `f64`, the closest to it, an exact tie to the even digit (what `ryu`
+/// gives, as Python's `repr` does; Rust's own `{:e}` rounds such a tie up), laid out in fixed
+/// notation when the decimal exponent `e` (value = d.ddd × 10^e) is in −4 ≤ e < 16, else as
+/// `d.ddde±XX` with at least two exponent digits; an integral value in fixed notation ends in
+/// `.0`. `x` must be finite (JSON has no other numbers).
+pub fn python_float_repr(x: f64) -> String {
+    let mut buf = ryu::Buffer::new();
+    let text = buf.format_finite(x); // "-109752061473323.62", "1e16", "1e-7", "0.0", "-0.0"
+    let (negative, body) = match text.strip_prefix('-') {
+        Some(rest) => (true, rest),
+        None => (false, text),
+    };
+    let (mantissa, exponent) = body.split_once('e').unwrap_or((body, "0"));
+    let exponent: i32 = exponent.parse().unwrap_or(0);
+    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    // the digits without leading or trailing zeros, and Python's decpt: value = 0.d1d2… × 10^decpt
+    let all = format!("{int}{frac}");
+    let leading = all.len() - all.trim_start_matches('0').len();
+    let digits = all.trim_start_matches('0').trim_end_matches('0');
+    let (digits, decpt) = if digits.is_empty() {
+        ("0", 1)
+    } else {
+        (digits, int.len() as i32 + exponent - leading as i32)
+    };
+    let n = digits.len() as i32;
+    let mut out = String::with_capacity(digits.len() + 8);
+    if negative {
+        out.push('-');
+    }
+    if decpt <= -4 || decpt > 16 {
+        let e = decpt - 1;
+        out.push_str(&digits[..1]);
+        if n > 1 {
+            out.push('.');
+            out.push_str(&digits[1..]);
+        }
+        out.push_str(&format!("e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs()));
+    } else if decpt <= 0 {
+        out.push_str("0.");
+        out.push_str(&"0".repeat((-decpt) as usize));
+        out.push_str(digits);
+    } else if decpt >= n {
+        out.push_str(digits);
+        out.push_str(&"0".repeat((decpt - n) as usize));
+        out.push_str(".0");
+    } else {
+        let (int, frac) = digits.split_at(decpt as usize);
+        out.push_str(int);
+        out.push('.');
+        out.push_str(frac);
+    }
+    out
+}
+
+/// serde_json's compact output with floats written by [`python_float_repr`].
+struct PythonFloats;
+
+impl serde_json::ser::Formatter for PythonFloats {
+    fn write_f64<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        value: f64,
+    ) -> std::io::Result<()> {
+        w.write_all(python_float_repr(value).as_bytes())
+    }
+}
+
+/// The bytes of Python's `json.dumps(v, sort_keys=True, separators=(",", ":"),
+/// ensure_ascii=False)` for the value `v` parsed from this JSON (the leaderboard's canonical
+/// form, `glider_gym.suites.canonical_json`): keys sorted (serde_json's maps are ordered by
+/// key, and UTF-8 byte order is code-point order), no spaces, strings escaped as Python does
+/// (`\"`, `\\`, `\n`, `\r`, `\t`, `\b`, `\f`, other control characters as lower-case
+/// `\u00XX`, the rest as is), integers as integers and floats as [`python_float_repr`].
+pub fn python_canonical_json(value: &serde_json::Value) -> String {
+    let mut buf = Vec::with_capacity(4096);
+    let mut ser = serde_json::Serializer::with_formatter(&mut buf, PythonFloats);
+    // writing a `Value` into memory cannot fail
+    value.serialize(&mut ser).expect("a JSON value serialises");
+    String::from_utf8(buf).expect("serde_json writes UTF-8")
+}
+
+/// `obj` with `"fingerprint"` set to the SHA-256 of [`python_canonical_json`] of the rest of
+/// it (any `"fingerprint"` it had is left out of the hash and replaced), and that object's
+/// canonical JSON: a leaderboard record's line (`glider_gym.leaderboard.run.fingerprint`).
+pub fn fingerprinted_line(mut obj: serde_json::Map<String, serde_json::Value>) -> String {
+    obj.remove("fingerprint");
+    let mut v = serde_json::Value::Object(obj);
+    let hash = sha256_hex(&python_canonical_json(&v));
+    if let serde_json::Value::Object(o) = &mut v {
+        o.insert("fingerprint".into(), serde_json::Value::String(hash));
+    }
+    python_canonical_json(&v)
+}
+
 impl EpisodeRecord {
     /// The record of `env`'s current (or just finished) episode. `time_limit_truncated`: the
     /// episode was cut by a time limit outside the env (a vector env's `max_episode_steps`);
@@ -128,6 +223,65 @@ mod tests {
         assert_eq!(
             canonical_json(&v).unwrap(),
             r#"{"a":{"c":"x","d":[1.5,null]},"b":1}"#
+        );
+    }
+
+    /// Python's `repr` of these floats (Python 3.11: `repr(x)` for each).
+    #[test]
+    fn floats_as_python_writes_them() {
+        for (x, py) in [
+            (0.0, "0.0"),
+            (-0.0, "-0.0"),
+            (1.0, "1.0"),
+            (-2.5, "-2.5"),
+            (600.0, "600.0"),
+            (0.1, "0.1"),
+            (0.0001, "0.0001"),
+            (0.00012345, "0.00012345"),
+            (1e-5, "1e-05"),
+            (-1.5e-7, "-1.5e-07"),
+            (1e15, "1000000000000000.0"),
+            (1.2345e15, "1234500000000000.0"),
+            (9999999999999998.0, "9999999999999998.0"),
+            (1e16, "1e+16"),
+            (1.5e16, "1.5e+16"),
+            (1e100, "1e+100"),
+            (1e-300, "1e-300"),
+            (5e-324, "5e-324"),
+            (f64::MAX, "1.7976931348623157e+308"),
+            (2.3099999999999947, "2.3099999999999947"),
+            (123456.789, "123456.789"),
+            (1.0 / 3.0, "0.3333333333333333"),
+            // exactly -109752061473323.625, halfway between ...62 and ...63: Python takes the
+            // even digit
+            (-109_752_061_473_323.62, "-109752061473323.62"),
+            (0.000123, "0.000123"),
+            (100.0, "100.0"),
+            (1.25e-5, "1.25e-05"),
+        ] {
+            assert_eq!(python_float_repr(x), py, "{x:e}");
+        }
+    }
+
+    #[test]
+    fn python_canonical_json_sorts_keys_and_writes_python_floats() {
+        let v: serde_json::Value =
+            serde_json::from_str(r#"{"b": 1e16, "a": {"d": [1.5, null, 7], "c": "x\n\u0001é"}}"#)
+                .unwrap();
+        assert_eq!(
+            python_canonical_json(&v),
+            "{\"a\":{\"c\":\"x\\n\\u0001é\",\"d\":[1.5,null,7]},\"b\":1e+16}"
+        );
+    }
+
+    #[test]
+    fn fingerprinted_line_hashes_the_rest() {
+        let obj = json!({"seed": 3, "fingerprint": "stale", "x": 0.5});
+        let line = fingerprinted_line(obj.as_object().unwrap().clone());
+        let want = sha256_hex(r#"{"seed":3,"x":0.5}"#);
+        assert_eq!(
+            line,
+            format!(r#"{{"fingerprint":"{want}","seed":3,"x":0.5}}"#)
         );
     }
 

@@ -360,6 +360,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(records::evaluate_mlp_traced, m)?)?;
     m.add_function(wrap_pyfunction!(records::world_sha256, m)?)?;
     m.add_function(wrap_pyfunction!(records::canonical_json_sha256, m)?)?;
+    m.add_function(wrap_pyfunction!(records::leaderboard_lines, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

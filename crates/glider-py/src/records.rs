@@ -2,7 +2,7 @@
 //! policies over seeds. Records are returned as canonical JSON strings
 //! (`glider_env::episode::canonical_json`), parsed on the Python side.
 
-use glider_env::episode::{sha256_hex, EpisodeRecord};
+use glider_env::episode::{fingerprinted_line, sha256_hex, EpisodeRecord};
 use glider_env::mlp::{rollout_mlp_traced, Mlp};
 use glider_env::rollout::{rollout_traced, ReferencePolicy};
 use glider_env::{EnvConfig, GliderError, TraceRow, World};
@@ -173,4 +173,56 @@ pub fn world_sha256(world_json: &str) -> PyResult<String> {
 pub fn canonical_json_sha256(json_text: &str) -> PyResult<String> {
     let v = parse_json("value", json_text)?;
     Ok(sha256_hex(&v.to_string()))
+}
+
+/// The leaderboard's lines of a chunk's records (`glider_gym.leaderboard.run.chunk_lines`),
+/// with the GIL released: each record (the core's JSON text) with the keys of `head_json` (an
+/// object: entry, track, chunk) before its own, `first_trace_json` (if given) as the first
+/// record's `"trace"`, and `"fingerprint"`, the SHA-256 of the canonical JSON of the rest;
+/// each line that object's canonical JSON, the bytes Python's `canonical_json` writes for it
+/// (`glider_env::episode::python_canonical_json`).
+#[pyfunction]
+#[pyo3(signature = (records, head_json, first_trace_json=None))]
+pub fn leaderboard_lines(
+    py: Python<'_>,
+    records: Vec<String>,
+    head_json: &str,
+    first_trace_json: Option<&str>,
+) -> PyResult<Vec<String>> {
+    let object = |what: &str, text: &str| match parse_json(what, text)? {
+        serde_json::Value::Object(o) => Ok(o),
+        other => Err(PyValueError::new_err(format!(
+            "invalid value for {what}: expected a JSON object, got {}",
+            kind_of(&other)
+        ))),
+    };
+    let head = object("the records' head", head_json)?;
+    let trace = first_trace_json
+        .map(|t| parse_json("trace", t))
+        .transpose()?;
+    py.allow_threads(|| {
+        records
+            .iter()
+            .enumerate()
+            .map(|(k, text)| {
+                let mut obj = head.clone();
+                obj.extend(object("episode record", text)?);
+                if let (0, Some(t)) = (k, &trace) {
+                    obj.insert("trace".into(), t.clone());
+                }
+                Ok(fingerprinted_line(obj))
+            })
+            .collect()
+    })
+}
+
+fn kind_of(v: &serde_json::Value) -> &'static str {
+    match v {
+        serde_json::Value::Null => "null",
+        serde_json::Value::Bool(_) => "a boolean",
+        serde_json::Value::Number(_) => "a number",
+        serde_json::Value::String(_) => "a string",
+        serde_json::Value::Array(_) => "an array",
+        serde_json::Value::Object(_) => "an object",
+    }
 }

@@ -147,9 +147,11 @@ from glider_gym.leaderboard.report import (
 )
 from glider_gym.leaderboard.run import (
     CHUNK_SIZE,
+    chunk_lines,
     chunks_of,
     collect,
     fingerprint,
+    leaderboard_lines,
     leaderboard_record,
     mlp_records,
     policy_records,
@@ -261,9 +263,11 @@ def evaluate_entry(
 __all__ = [
     "CHUNK_SIZE", "ENTRY_ENV_KEYS", "METRICS", "RANKING_NOTE", "REFERENCE_ENTRY",
     "REFERENCE_NAMES",
-    "RESULTS_FORMAT", "SCORE_DEFINITION", "Entry", "ResultsDir", "VerifyReport", "chunks_of",
+    "RESULTS_FORMAT", "SCORE_DEFINITION", "Entry", "ResultsDir", "VerifyReport", "chunk_lines",
+    "chunks_of",
     "collect", "default_entries", "episode_cost", "episodes_csv", "evaluate_entry",
-    "fingerprint", "leaderboard_csv", "leaderboard_record", "markdown", "mlp_records",
+    "fingerprint", "leaderboard_csv", "leaderboard_lines", "leaderboard_record", "markdown",
+    "mlp_records",
     "policy_records", "ranking_table", "reference_records", "resolve_entries", "resolve_entry",
     "run_chunk", "run_leaderboard", "run_lockstep", "run_policy", "shipped_models", "summarise",
     "summarise_track", "trace", "track_ratio_table", "valid_entries_text", "verify",

@@ -53,6 +53,22 @@ def leaderboard_record(
     return rec
 
 
+def leaderboard_lines(
+    entry_name: str, track: Track, chunk: tuple[int, int], raw: Sequence[str],
+    trace: dict[str, list[float]] | None = None,
+) -> list[str]:
+    """`canonical_json(leaderboard_record(...))` of each of the core's records (`raw`, their
+    JSON text; `trace` goes to the first), made natively (`_core.leaderboard_lines`: the same
+    bytes, a test compares them), without Python's json: the lines the results files keep."""
+    head = json.dumps({"entry": entry_name, "track": track.name, "chunk": list(chunk)})
+    return _core.leaderboard_lines(list(raw), head,
+                                   None if trace is None else json.dumps(trace))
+
+
+def _parsed(lines: Sequence[str]) -> list[dict[str, Any]]:
+    return [json.loads(line) for line in lines]
+
+
 def world_json(track: Track, seed: int, env_kwargs: dict[str, Any]) -> str:
     """The world the track realises for `seed` (what `world_sha256` in a record hashes)."""
     core = _core.GliderCore(options_json(**{**track.env_options(), **env_kwargs}))
@@ -85,11 +101,19 @@ def reference_records(
     """Records of the registered controller `name` (natively, in parallel: `_core.
     evaluate_reference`, at its own rate) in the env of `options`, one per seed; with `trace`,
     also the (t, z, target) trace of the first seed every `TRACE_EVERY_S`, from the same run."""
+    raw, tr = _reference_raw(name, options, seeds, trace=trace)
+    return _parsed(raw), tr
+
+
+def _reference_raw(
+    name: str, options: dict[str, Any], seeds: Sequence[int], *, trace: bool = False
+) -> tuple[list[str], dict[str, list[float]] | None]:
+    """`reference_records` with the records as the core's JSON text."""
     opts = options_json(**options)
     dt = float(options.get("physics_dt") or 0.01)
     every = max(1, round(TRACE_EVERY_S / dt)) if trace else 0
     raw, rows = _core.evaluate_reference_traced(name, "{}", opts, [int(s) for s in seeds], every)
-    return [json.loads(r) for r in raw], _trace_columns(rows)
+    return raw, _trace_columns(rows)
 
 
 def _check_policy_env(policy: Any, options_json_text: str) -> None:
@@ -107,6 +131,15 @@ def mlp_records(
     form, for the error naming the file) run natively (`_core.evaluate_mlp`: in parallel, no
     Python per control step), one per seed; with `trace`, also the first seed's trace from the
     same run (`_core.evaluate_mlp_traced`)."""
+    raw, tr = _mlp_raw(policy, mlp_json, options, seeds, trace=trace, what=what)
+    return _parsed(raw), tr
+
+
+def _mlp_raw(
+    policy: Any, mlp_json: str, options: dict[str, Any], seeds: Sequence[int], *,
+    trace: bool = False, what: str = "policy",
+) -> tuple[list[str], dict[str, list[float]] | None]:
+    """`mlp_records` with the records as the core's JSON text."""
     opts = options_json(**options)
     _check_policy_env(policy, opts)
     dt = float(options.get("control_dt") or 1.0)
@@ -115,7 +148,7 @@ def mlp_records(
         raw, rows = _core.evaluate_mlp_traced(mlp_json, opts, [int(s) for s in seeds], every)
     except ValueError as e:
         raise ValueError(f"{what}: {e}") from None
-    return [json.loads(r) for r in raw], _trace_columns(rows)
+    return raw, _trace_columns(rows)
 
 
 def run_lockstep(
@@ -140,6 +173,21 @@ def run_lockstep(
     `trace_index`, the columns t, z, target of that episode at every control step. This is the
     one place a policy is called from Python.
     """
+    raw, trace = _lockstep_raw(policy, options, seeds, what=what, trace_index=trace_index,
+                               num_threads=num_threads)
+    return _parsed(raw), trace
+
+
+def _lockstep_raw(
+    policy: Callable[[np.ndarray], Any],
+    options: dict[str, Any],
+    seeds: Sequence[int],
+    *,
+    what: str = "policy",
+    trace_index: int | None = None,
+    num_threads: int | None = None,
+) -> tuple[list[str], dict[str, list[float]] | None]:
+    """`run_lockstep` with the records as the core's JSON text."""
     seed_list = [int(s) for s in seeds]
     n = len(seed_list)
     if n == 0:
@@ -199,7 +247,7 @@ def run_lockstep(
     out = []
     for r in records:
         assert r is not None
-        out.append(json.loads(r))
+        out.append(r)
     return out, trace
 
 
@@ -218,13 +266,22 @@ def policy_records(
     """Core records of a batch policy (obs (N, d) -> actions (N, k)) over `seeds` in the env of
     `options`: natively if it is an exported policy (`mlp_json` given, or a loaded
     `glider_gym.export.ExportedPolicy`), else from Python in lock-step (`run_lockstep`)."""
+    raw, tr = _policy_raw(policy, options, seeds, mlp_json=mlp_json, trace=trace, what=what)
+    return _parsed(raw), tr
+
+
+def _policy_raw(
+    policy: Callable[[np.ndarray], Any], options: dict[str, Any], seeds: Sequence[int], *,
+    mlp_json: str | None = None, trace: bool = False, what: str = "policy",
+) -> tuple[list[str], dict[str, list[float]] | None]:
+    """`policy_records` with the records as the core's JSON text."""
     if mlp_json is None and _is_exported(policy):
         mlp_json = json.dumps(getattr(policy, "doc"))
     if mlp_json is not None:
-        return mlp_records(policy, mlp_json, options, seeds, trace=trace, what=what)
-    recs, tr = run_lockstep(policy, options, seeds, what=what,
+        return _mlp_raw(policy, mlp_json, options, seeds, trace=trace, what=what)
+    raw, tr = _lockstep_raw(policy, options, seeds, what=what,
                             trace_index=0 if trace else None)
-    return recs, (_decimate(tr, TRACE_EVERY_S) if tr is not None else None)
+    return raw, (_decimate(tr, TRACE_EVERY_S) if tr is not None else None)
 
 
 def run_policy(
@@ -235,24 +292,34 @@ def run_policy(
     with `env_kwargs` over the track's options (`policy_records`). The one way a policy that
     is not a registered controller is evaluated: the leaderboard, training evaluation and
     publishing all call this."""
+    return _parsed(_policy_lines(name, policy, env_kwargs, track, chunk, what=what,
+                                 mlp_json=mlp_json))
+
+
+def _policy_lines(
+    name: str, policy: Callable[[np.ndarray], Any], env_kwargs: dict[str, Any], track: Track,
+    chunk: tuple[int, int], *, what: str = "policy", mlp_json: str | None = None,
+) -> list[str]:
     seeds = track.seeds[chunk[0]: chunk[1]]
     options = {**track.env_options(), **env_kwargs}
-    recs, tr = policy_records(policy, options, seeds, mlp_json=mlp_json, trace=chunk[0] == 0,
-                              what=what)
-    return [leaderboard_record(name, track, chunk, r, tr if k == 0 else None)
-            for k, r in enumerate(recs)]
+    raw, tr = _policy_raw(policy, options, seeds, mlp_json=mlp_json, trace=chunk[0] == 0,
+                          what=what)
+    return leaderboard_lines(name, track, chunk, raw, tr)
 
 
 def run_chunk(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[dict[str, Any]]:
     """Records of the track's seeds[chunk[0]:chunk[1]] for `entry`."""
-    seeds = track.seeds[chunk[0]: chunk[1]]
+    return _parsed(chunk_lines(entry, track, chunk))
+
+
+def chunk_lines(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[str]:
+    """`run_chunk`'s records as the lines the results files keep (their canonical JSON)."""
     if entry.is_reference:
-        recs, tr = reference_records(entry.name, track.env_options(), seeds,
-                                     trace=chunk[0] == 0)
-        return [leaderboard_record(entry.name, track, chunk, r, tr if k == 0 else None)
-                for k, r in enumerate(recs)]
-    return run_policy(entry.name, entry.batch_policy(), entry.env_kwargs, track, chunk,
-                      what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
+        seeds = track.seeds[chunk[0]: chunk[1]]
+        raw, tr = _reference_raw(entry.name, track.env_options(), seeds, trace=chunk[0] == 0)
+        return leaderboard_lines(entry.name, track, chunk, raw, tr)
+    return _policy_lines(entry.name, entry.batch_policy(), entry.env_kwargs, track, chunk,
+                         what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
 
 
 def chunks_of(track: Track) -> list[tuple[int, int]]:
@@ -268,13 +335,13 @@ def trace(records: list[dict[str, Any]]) -> dict[str, np.ndarray] | None:
 
 
 def _remote_task(sys_path: list[str], entry_spec: str, track_raw: dict[str, Any],
-              chunk: tuple[int, int]) -> list[dict[str, Any]]:
+              chunk: tuple[int, int]) -> list[str]:
     for p in reversed(sys_path):
         if p not in sys.path and os.path.isdir(p):
             sys.path.insert(0, p)
     entry = resolve_entry(entry_spec)
     track = _track_from_raw(track_raw)
-    return run_chunk(entry, track, chunk)
+    return chunk_lines(entry, track, chunk)
 
 
 def _track_raw(track: Track) -> dict[str, Any]:
@@ -294,7 +361,7 @@ Job = tuple[Entry, Track, tuple[int, int]]
 
 def _execute_pool(
     jobs: list[Job], python_jobs: list[Job], workers: int,
-    on_done: Callable[[Job, list[dict[str, Any]]], None],
+    on_done: Callable[[Job, list[str]], None],
 ) -> None:
     """Python-entry chunks in `workers` spawned processes, native chunks (rayon) here."""
     import multiprocessing
@@ -310,7 +377,7 @@ def _execute_pool(
         }
         for job in jobs:
             if job[0].is_native:
-                on_done(job, run_chunk(*job))
+                on_done(job, chunk_lines(*job))
             for fut in [f for f in pending if f.done()]:
                 on_done(pending.pop(fut), fut.result())
         while pending:
@@ -330,7 +397,7 @@ NATIVE_IN_FLIGHT = 2
 
 
 def _execute_threads(
-    jobs: list[Job], on_done: Callable[[Job, list[dict[str, Any]]], None]
+    jobs: list[Job], on_done: Callable[[Job, list[str]], None]
 ) -> None:
     """Native chunks on `NATIVE_IN_FLIGHT` threads, Python-entry chunks in this thread, in job
     order; every result is handed to `on_done` in this thread. On an exception (Ctrl-C in a
@@ -340,10 +407,10 @@ def _execute_threads(
     native = [j for j in jobs if j[0].is_native]
     if len(native) < 2:
         for job in jobs:
-            on_done(job, run_chunk(*job))
+            on_done(job, chunk_lines(*job))
         return
     pool = ThreadPoolExecutor(max_workers=NATIVE_IN_FLIGHT)
-    pending: dict[Future[list[dict[str, Any]]], Job] = {}
+    pending: dict[Future[list[str]], Job] = {}
 
     def drain(block: bool) -> None:
         """Hand over the finished native chunks (with `block`: all of them)."""
@@ -362,9 +429,9 @@ def _execute_threads(
                     done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                     for fut in done:
                         on_done(pending.pop(fut), fut.result())
-                pending[pool.submit(run_chunk, *job)] = job
+                pending[pool.submit(chunk_lines, *job)] = job
             else:
-                on_done(job, run_chunk(*job))
+                on_done(job, chunk_lines(*job))
             drain(block=False)
         drain(block=True)
     except BaseException:
@@ -381,7 +448,7 @@ def _execute_threads(
 
 def _execute(
     jobs: list[Job], backend: str, address: str | None, workers: int | None,
-    on_done: Callable[[Job, list[dict[str, Any]]], None],
+    on_done: Callable[[Job, list[str]], None],
 ) -> None:
     if backend == "local":
         python_jobs = [j for j in jobs if not j[0].is_native]
@@ -450,19 +517,18 @@ def collect(
                 results[e.name][t.name] = recs
             else:
                 jobs += [(e, t, c) for c in chunks_of(t)]
-    partial: dict[tuple[str, str], dict[tuple[int, int], list[dict[str, Any]]]] = {}
+    partial: dict[tuple[str, str], dict[tuple[int, int], tuple[list[str], list[Any]]]] = {}
     bar = progress_bar(sum(c[1] - c[0] for _, _, c in jobs), f"{suite.name}", progress)
 
-    def on_done(job: Job, recs: list[dict[str, Any]]) -> None:
+    def on_done(job: Job, lines: list[str]) -> None:
         e, t, c = job
         parts = partial.setdefault((e.name, t.name), {})
-        parts[c] = recs
-        bar.update(len(recs))
+        parts[c] = (lines, _parsed(lines))
+        bar.update(len(lines))
         if len(parts) == len(chunks_of(t)):
-            full = [r for k in sorted(parts) for r in parts[k]]
             if store is not None:
-                store.save(e, t, full)
-            results[e.name][t.name] = full
+                store.save(e, t, [line for k in sorted(parts) for line in parts[k][0]])
+            results[e.name][t.name] = [r for k in sorted(parts) for r in parts[k][1]]
             del partial[(e.name, t.name)]
 
     native_only = all(e.is_native for e, _, _ in jobs)

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from glider_gym.leaderboard.entries import Entry
-from glider_gym.suites import Suite, Track, canonical_json
+from glider_gym.suites import Suite, Track
 
 RESULTS_FORMAT = "glider-gym-leaderboard-1"
 
@@ -122,8 +122,10 @@ class ResultsDir:
             return None
         return recs
 
-    def save(self, entry: Entry, track: Track, records: list[dict[str, Any]]) -> None:
-        text = "".join(canonical_json(r) + "\n" for r in records)
+    def save(self, entry: Entry, track: Track, lines: list[str]) -> None:
+        """Write the (entry, track) records, given as their lines (`run.chunk_lines`: each a
+        record's canonical JSON)."""
+        text = "".join(line + "\n" for line in lines)
         atomic_write(self.track_path(entry, track.name), text)
 
 

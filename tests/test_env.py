@@ -197,6 +197,18 @@ def test_bad_action_raises_and_changes_nothing(make_env, bad):
     assert o1.tobytes() == o2.tobytes()
 
 
+def test_wrong_action_length_names_the_shape_and_the_option_value(make_env):
+    env = make_env(scenario="paper-case2")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match='expected shape \\(1,\\) for action_mode "buoyancy", '
+                                         "got 2 value"):
+        env.step(np.array([0.1, 0.2]))
+    env = make_env(scenario="paper-case2", action_mode="direct")
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match='expected shape \\(2,\\) for action_mode "direct"'):
+        env.step(np.array([0.1]))
+
+
 def test_out_of_range_action_is_clipped(make_env):
     a, b = make_env(scenario="paper-case2"), make_env(scenario="paper-case2")
     a.reset(seed=0)
@@ -248,9 +260,16 @@ def test_bad_options_raise_value_error_naming_the_field(kwargs, words):
         assert w in str(err.value), str(err.value)
 
 
-def test_unknown_kwarg_is_refused():
-    with pytest.raises(TypeError, match="colour"):
+def test_unknown_kwarg_is_refused_naming_the_valid_options():
+    with pytest.raises(TypeError, match="unknown GliderDepth-v0 option 'colour'; valid options: "
+                                        "scenario, params, model, control_dt"):
         gym.make("GliderDepth-v0", colour="red")
+    # a typo gets the closest name, in the single env and the native vector env alike
+    with pytest.raises(TypeError, match="'scenaro' \\(did you mean 'scenario'\\?\\)"):
+        GliderDepthEnv(scenaro="random")
+    with pytest.raises(TypeError, match="'physics_d' \\(did you mean 'physics_dt'\\?\\)"):
+        gym.make_vec("GliderDepth-v0", num_envs=2, vectorization_mode="vector_entry_point",
+                     physics_d=0.01)
 
 
 def test_scenario_json_file(tmp_path, make_env):

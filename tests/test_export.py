@@ -162,6 +162,39 @@ def test_exported_runs_without_torch(tiny_models, real_obs, tmp_path):
         np.testing.assert_allclose(np.load(tmp_path / f"{algo}.npy"), expected, atol=1e-5)
 
 
+def test_commands_that_need_the_sb3_extra_say_so_without_it(tiny_models, tmp_path):
+    """Without stable-baselines3 and torch, `train`, `export` and `import glider_gym.sb3`
+    name the optional extra and how to install it (no traceback from the CLI), and loading a
+    .zip points at the exported .json, not back at `export`."""
+    out, _ = tiny_models
+    script = textwrap.dedent(f"""
+        import sys
+        sys.modules["torch"] = None             # import torch -> ImportError
+        for m in [m for m in sys.modules if m.startswith("stable_baselines3")]:
+            del sys.modules[m]
+        sys.modules["stable_baselines3"] = None
+        from glider_gym.cli import main
+        assert main(["train", "--algo", "ppo", "--timesteps", "10",
+                     "--out", {str(tmp_path / "m")!r}]) == 2
+        assert main(["export", {str(out / "ppo.zip")!r}]) == 2
+        try:
+            import glider_gym.sb3
+        except ImportError as e:
+            print("sb3 module:", e)
+    """)
+    res = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0, res.stderr
+    err = res.stderr
+    assert "Traceback" not in err, err
+    assert "glider-gym: error: training needs stable-baselines3 and torch, the optional 'sb3' " \
+           "extra: pip install '.[sb3]'" in err, err
+    assert "use the model's exported .json" in err and "export it" not in err, err
+    assert "sb3 module: glider_gym.sb3 needs stable-baselines3, the optional 'sb3' extra" \
+           in res.stdout, res.stdout
+    assert not (tmp_path / "m").exists()
+
+
 def test_missing_and_corrupt_files(tiny_models, tmp_path):
     out, _ = tiny_models
     missing = tmp_path / "nope.json"

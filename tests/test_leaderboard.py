@@ -146,6 +146,28 @@ def test_leaderboard_lines_are_pythons_for_any_json(tmp_path):
         lb.leaderboard_lines("e", track, chunk, ["{"])
 
 
+def test_an_entry_can_be_ranked_under_another_name(tmp_path, monkeypatch):
+    """NAME=ENTRY ranks a model (or callable) as NAME, e.g. one's own PPO beside the shipped
+    one; two entries of one name are refused with that hint; controllers keep their names,
+    and a `=` inside a path is no rename."""
+    mine = tmp_path / "ppo.json"
+    mine.write_text((Path(lb.__file__).parents[1] / "models" / "ppo.json").read_text())
+    with pytest.raises(ValueError, match=f"entries with the same name: ppo; rank one under "
+                                         f"another name with NAME=ENTRY, e.g. mine={mine}"):
+        lb.resolve_entries(["ppo", str(mine)])
+    ents = lb.resolve_entries(["ppo", f"mine={mine}"])
+    assert [e.name for e in ents] == ["fladrc", "ppo", "mine"]
+    assert ents[2].spec == f"mine={mine}" and ents[2].identity == ents[1].identity
+    assert lb.resolve_entry("hold2=lb_policies:hold").name == "hold2"
+    with pytest.raises(ValueError, match="a registered controller keeps its name \\(pid\\)"):
+        lb.resolve_entry("x=pid")
+    (tmp_path / "lr=3").mkdir()
+    (tmp_path / "lr=3" / "ppo.json").write_text(mine.read_text())
+    monkeypatch.chdir(tmp_path)
+    e = lb.resolve_entry("lr=3/ppo.json")
+    assert (e.name, e.spec) == ("ppo", "lr=3/ppo.json")
+
+
 def test_same_worlds_for_every_entry(tiny_run):
     out = tiny_run
     for track in ("short-dive", "short-random"):

@@ -335,6 +335,9 @@ def test_every_bad_input_is_refused_and_changes_nothing(url: str) -> None:
          "valid choices: GliderDepth-v0"),
         ("bad seed", f"{url}/v2/envs/{iid}/reset", '{"seed": 1.5}', "`seed` must be an integer"),
         ("batch too large", f"{url}/v2/batches", '{"num_envs": 5000}', "max_batch_size = 1024"),
+        ("empty batch", f"{url}/v2/batches", '{"num_envs": 0}',
+         "invalid value for `num_envs`: 0 (must be an integer in [1, max_batch_size = 1024])"),
+        ("no batch size", f"{url}/v2/batches", '{}', "`num_envs` is required"),
         ("body too large", step, '{"action": [' + "0.1," * 400000 + "0.1]}", "max_body_bytes"),
     ]
     for what, target, body, needle in cases:

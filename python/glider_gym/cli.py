@@ -19,7 +19,8 @@ def _entry_help() -> str:
         "by name (glider_gym/models/NAME.json); an exported policy file path.json; a "
         "stable-baselines3 model [algo:]path.zip (needs torch); or a Python callable "
         "module:function mapping a (N, obs_dim) float64 batch of observations to (N, act_dim) "
-        "actions"
+        "actions; NAME=ENTRY ranks any of them but a controller as NAME (e.g. "
+        "mine=my-models/ppo.json beside the shipped ppo)"
     )
 
 
@@ -304,6 +305,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         return int(args.func(args))
     except ValueError as e:
+        print(f"glider-gym: error: {e}", file=sys.stderr)
+        return 2
+    except ImportError as e:  # an optional extra the command needs (its message says which)
         print(f"glider-gym: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -23,6 +23,24 @@ def draw_episode_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, SEED_HIGH))
 
 
+#: The keyword options of `GliderDepth-v0` (`GliderDepthEnv`, the vector envs, the service).
+ENV_OPTIONS = ("scenario", "params", "model", "control_dt", "physics_dt", "action_mode",
+               "reward", "autopilot", "observe_velocities", "render_mode")
+
+
+def _unknown_options_message(unknown: dict[str, Any]) -> str:
+    """Which options are not GliderDepth-v0's, the closest valid name, and the valid ones."""
+    import difflib
+
+    parts = []
+    for name in unknown:
+        close = difflib.get_close_matches(name, ENV_OPTIONS, n=1)
+        parts.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
+    s = "s" if len(parts) > 1 else ""
+    return (f"unknown GliderDepth-v0 option{s} {', '.join(parts)}; valid options: "
+            f"{', '.join(ENV_OPTIONS)}")
+
+
 class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
     """
     ## Description
@@ -188,7 +206,10 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         autopilot: dict[str, Any] | None = None,
         observe_velocities: bool | None = None,
         render_mode: str | None = None,
+        **unknown: Any,
     ) -> None:
+        if unknown:
+            raise TypeError(_unknown_options_message(unknown))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"unknown render_mode {render_mode!r}; valid choices: "

@@ -384,8 +384,9 @@ def _load_sb3(path: str, algo: str | None) -> SB3Policy:
         import stable_baselines3 as sb3
     except ImportError as e:
         raise ValueError(f"{path}: loading a stable-baselines3 model needs stable-baselines3 "
-                         "and torch (pip install '.[sb3]' in a clone of glider-gym), or export it "
-                         f"to .json with 'glider-gym export' ({e})") from None
+                         "and torch (pip install '.[sb3]' in a clone of glider-gym); without them "
+                         "use the model's exported .json (written by 'glider-gym export' where "
+                         f"they are installed) ({e})") from None
     cls: Any = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
     found = infer_algo(path)
     if found is not None and found != algo:

@@ -29,12 +29,19 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from stable_baselines3.common.vec_env.base_vec_env import (
-    VecEnv,
-    VecEnvIndices,
-    VecEnvObs,
-    VecEnvStepReturn,
-)
+
+try:
+    from stable_baselines3.common.vec_env.base_vec_env import (
+        VecEnv,
+        VecEnvIndices,
+        VecEnvObs,
+        VecEnvStepReturn,
+    )
+except ImportError as e:  # the optional extra is not installed
+    raise ImportError(
+        f"glider_gym.sb3 needs stable-baselines3, the optional 'sb3' extra: pip install "
+        f"'.[sb3]' in a clone of glider-gym ({e})"
+    ) from e
 
 from glider_gym.vector import Batch
 

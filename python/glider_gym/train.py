@@ -284,8 +284,14 @@ def train(
     env_kwargs = {**DEFAULT_ENV_KWARGS, **hp.get("env_kwargs", {})}
     hp["env_kwargs"] = env_kwargs
 
-    import stable_baselines3 as sb3
-    import torch
+    try:
+        import stable_baselines3 as sb3
+        import torch
+    except ImportError as e:
+        raise ImportError(
+            "training needs stable-baselines3 and torch, the optional 'sb3' extra: pip install "
+            f"'.[sb3]' in a clone of glider-gym ({e})"
+        ) from e
 
     torch.set_num_threads(int(torch_threads))
 

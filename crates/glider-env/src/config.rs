@@ -29,6 +29,14 @@ impl ActionMode {
             ActionMode::Direct => 2,
         }
     }
+
+    /// The option's value, as written (`"buoyancy"`, `"direct"`).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ActionMode::Buoyancy => "buoyancy",
+            ActionMode::Direct => "direct",
+        }
+    }
 }
 
 /// The reward of 0.1.0 (`reward={"kind": "tracking-v0", ...}`), per step:

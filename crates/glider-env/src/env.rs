@@ -482,7 +482,7 @@ impl GliderEnv {
         if action.len() != dim {
             return Err(GliderError::InvalidAction(format!(
                 "expected shape ({dim},) for action_mode {:?}, got {} value(s)",
-                self.cfg.action_mode,
+                self.cfg.action_mode.as_str(),
                 action.len()
             )));
         }

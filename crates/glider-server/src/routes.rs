@@ -483,16 +483,20 @@ async fn batch_create(
     let v = wire::parse_body(&body)?;
     let m = wire::object(&v, "POST /v2/batches", Some(BATCH_CREATE))?;
     check_env_id(m.get("env_id"))?;
+    let max = app.cfg.max_batch_size;
     let n = match m.get("num_envs") {
-        Some(v) => v.as_u64().filter(|&n| n >= 1),
-        None => None,
-    }
-    .ok_or_else(|| {
-        ApiError::bad(format!(
-            "`num_envs` is required: an integer in [1, max_batch_size = {}]",
-            app.cfg.max_batch_size
-        ))
-    })?;
+        None => {
+            return Err(ApiError::bad(format!(
+                "`num_envs` is required: an integer in [1, max_batch_size = {max}]"
+            )))
+        }
+        Some(v) => v.as_u64().filter(|&n| n >= 1).ok_or_else(|| {
+            ApiError::bad(format!(
+                "invalid value for `num_envs`: {v} (must be an integer in [1, max_batch_size = \
+                 {max}])"
+            ))
+        })?,
+    };
     if n > app.cfg.max_batch_size as u64 {
         return Err(ApiError::bad(format!(
             "`num_envs` = {n} is more than max_batch_size = {}",

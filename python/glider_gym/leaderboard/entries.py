@@ -7,6 +7,7 @@
 | `path.json`             | an exported dependency-free policy (`glider_gym.export`), run natively |
 | `[algo:]path.zip`       | a stable-baselines3 model (needs torch), e.g. `ppo:model.zip`        |
 | `module:function`       | any Python callable from a batch of observations to a batch of actions |
+| `NAME=ENTRY`            | any of the above but a controller, ranked as NAME (e.g. `mine=my-models/ppo.json` beside the shipped `ppo`) |
 
 Controller names come from the Rust controller registry (`_core.metadata()["controllers"]`);
 the default entries are its leaderboard controllers, the suite's reference and the shipped
@@ -26,6 +27,7 @@ import hashlib
 import importlib
 import json
 import os
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -71,6 +73,7 @@ def valid_entries_text() -> str:
         f"registered controllers {', '.join(REFERENCE_NAMES)}"
         + (f"; shipped baselines {', '.join(models)}" if models else "")
         + "; a model file (path.json, [algo:]path.zip); or a Python callable module:function"
+        + "; any but a controller renamed as NAME=ENTRY"
     )
 
 
@@ -147,6 +150,10 @@ def check_env_kwargs(kwargs: Any, what: str) -> dict[str, Any]:
     return dict(kwargs)
 
 
+#: `NAME=ENTRY`: NAME as `_safe_name` keeps it (so a path with `=` in a folder is no rename).
+_RENAME = re.compile(r"^([A-Za-z0-9_][A-Za-z0-9_.-]*)=(.+)$")
+
+
 def resolve_entry(spec: str) -> Entry:
     """An entry from its string form (see the module docstring); ValueError lists the forms."""
     from glider_gym import __version__
@@ -154,6 +161,15 @@ def resolve_entry(spec: str) -> Entry:
     s = spec.strip()
     if not s:
         raise ValueError(f"empty entry; valid entries: {valid_entries_text()}")
+    renamed = _RENAME.match(s)
+    if renamed and not os.path.exists(s):  # (a file `lr=3/ppo.json` is that file)
+        name, inner = renamed.group(1), renamed.group(2).strip()
+        entry = resolve_entry(inner)
+        if entry.is_reference:
+            raise ValueError(f"entry {s!r}: a registered controller keeps its name "
+                             f"({entry.name}); NAME=ENTRY renames models and callables")
+        entry.name, entry.spec = name, s
+        return entry
     if s.lower() in REFERENCE_NAMES:
         name = s.lower()
         return Entry(name, name, "reference", {}, f"reference:{name}:glider-gym-{__version__}")
@@ -207,6 +223,11 @@ def _model_entry(spec: str, load_spec: str, path: str) -> Entry:
     return Entry(name, spec, "model", kwargs, identity, policy, mlp_json)
 
 
+def _example_spec(entries: list[Entry], name: str) -> str:
+    specs = [e.spec for e in entries if e.name == name]
+    return specs[-1]
+
+
 def resolve_entries(specs: Sequence[str] | None, reference: str = REFERENCE_ENTRY
                     ) -> list[Entry]:
     """Resolve entry specs (default: `default_entries(reference)`); the reference (a
@@ -218,6 +239,7 @@ def resolve_entries(specs: Sequence[str] | None, reference: str = REFERENCE_ENTR
     names = [e.name for e in entries]
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
-        raise ValueError(f"entries with the same name: {', '.join(dup)}")
+        raise ValueError(f"entries with the same name: {', '.join(dup)}; rank one under another "
+                         f"name with NAME=ENTRY, e.g. mine={_example_spec(entries, dup[0])}")
     return entries
 

@@ -203,10 +203,15 @@ def test_wrong_action_length_names_the_shape_and_the_option_value(make_env):
     with pytest.raises(ValueError, match='expected shape \\(1,\\) for action_mode "buoyancy", '
                                          "got 2 value"):
         env.step(np.array([0.1, 0.2]))
+    with pytest.raises(ValueError, match="expected a 1-d array of shape \\(1,\\), got shape \\(\\)"):
+        env.step(np.float64(0.1))
     env = make_env(scenario="paper-case2", action_mode="direct")
     env.reset(seed=0)
     with pytest.raises(ValueError, match='expected shape \\(2,\\) for action_mode "direct"'):
         env.step(np.array([0.1]))
+    with pytest.raises(ValueError, match="invalid value for `reward`: \"dense\" \\(must be an "
+                                         "object: .* hold_kj_per_m_s, .*tracking-v0"):
+        make_env(reward="dense")
 
 
 def test_out_of_range_action_is_clipped(make_env):

@@ -470,14 +470,22 @@ def _cmd_train(args: argparse.Namespace) -> int:
     if lc:
         beat = lc["time_to_beat_reference_s"]
         best = lc["best"] or {}
+        score = best.get("score")
         print(f"learning curve: {lc['evaluations']} evaluations in {lc['csv']}; best "
-              f"validation score {best.get('score')} at {best.get('timesteps')} steps "
+              f"validation score {'none' if score is None else f'{score:.3g}'} at "
+              f"{best.get('timesteps')} steps "
               "(FLADRC = 1.00, lower is better); "
               + (f"beat FLADRC after {beat:.0f} s" if beat is not None
                  else "did not beat FLADRC"))
-    print(f"trained {rec['algo'].upper()} for {rec['timesteps']} steps in "
-          f"{rec['wall_time_s']:.0f} s (seed {rec['seed']}); wrote {args.out}/{rec['algo']}.zip "
-          f"and {rec['algo']}.record.json")
+    algo = rec["algo"]
+    written = [f"{algo}.zip", f"{algo}.record.json"]
+    written += [f"{algo}.json"] if not args.no_export else []
+    written += [f"{algo}.curve.csv", f"{algo}.best.zip"] if lc else []
+    written += [rec["replay_buffer"]] if rec.get("replay_buffer") else []
+    written = [w for w in written if (Path(args.out) / w).exists()]
+    print(f"trained {algo.upper()} for {rec['timesteps']} steps in "
+          f"{rec['wall_time_s']:.0f} s (seed {rec['seed']}); wrote {', '.join(written)} in "
+          f"{args.out}/")
     return 0
 
 

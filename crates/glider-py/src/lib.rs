@@ -27,8 +27,9 @@ pub(crate) fn parse_json(what: &str, s: &str) -> PyResult<Value> {
         .map_err(|e| PyValueError::new_err(format!("invalid JSON for {what}: {e}")))
 }
 
-/// Read an action as contiguous f64 values, whatever array-like the caller gave.
-pub(crate) fn action_values(action: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+/// Read an action as contiguous f64 values, whatever array-like the caller gave (`dim`: the
+/// env's action length, for the error).
+pub(crate) fn action_values(action: &Bound<'_, PyAny>, dim: usize) -> PyResult<Vec<f64>> {
     if let Ok(a) = action.extract::<PyReadonlyArray1<'_, f64>>() {
         if let Ok(s) = a.as_slice() {
             return Ok(s.to_vec());
@@ -46,7 +47,7 @@ pub(crate) fn action_values(action: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
     if ndim != 1 {
         let shape = arr.getattr("shape")?.str()?.to_string();
         return Err(PyValueError::new_err(format!(
-            "invalid action: expected a 1-d array, got shape {shape}"
+            "invalid action: expected a 1-d array of shape ({dim},), got shape {shape}"
         )));
     }
     let a: PyReadonlyArray1<'_, f64> = np.call_method1("ascontiguousarray", (arr,))?.extract()?;
@@ -127,7 +128,7 @@ impl GliderCore {
         bool,
         Bound<'py, PyDict>,
     )> {
-        let a = action_values(action)?;
+        let a = action_values(action, self.env.action_dim())?;
         let o = self.env.step(&a).map_err(to_py_err)?;
         let obs = PyArray1::from_slice(py, self.env.observation());
         Ok((

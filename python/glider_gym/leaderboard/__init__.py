@@ -86,7 +86,9 @@ structure, with the package version.
 
 `suite.json` (suite, `suite_id`, version), `episodes/<entry>/entry.json` (spec, identity) and
 `episodes/<entry>/<track>.jsonl` (one record per seed, with `fingerprint` = SHA-256 of the
-record's canonical JSON), `episodes.csv` (all episodes, flattened), `leaderboard.md`,
+record's canonical JSON; each line is that record's canonical JSON, written by the core:
+`_core.leaderboard_lines`, the bytes `glider_gym.suites.canonical_json` gives, which verify
+recomputes in Python), `episodes.csv` (all episodes, flattened), `leaderboard.md`,
 `leaderboard.json`, `leaderboard.csv` (long format), `score.png`, `cost_<track>.png`,
 `depth_traces.png`. Every file is written to a temporary name and moved into place
 (`os.replace`). An (entry, track) is written when all its seeds are done; a run interrupted

@@ -272,7 +272,8 @@ def test_unknown_kwarg_is_refused_naming_the_valid_options():
     # a typo gets the closest name, in the single env and the native vector env alike
     with pytest.raises(TypeError, match="'scenaro' \\(did you mean 'scenario'\\?\\)"):
         GliderDepthEnv(scenaro="random")
-    with pytest.raises(TypeError, match="'physics_d' \\(did you mean 'physics_dt'\\?\\)"):
+    with pytest.raises(TypeError, match="'physics_d' \\(did you mean 'physics_dt'\\?\\).*; a "
+                                        "vector env also takes num_envs, max_episode_steps"):
         gym.make_vec("GliderDepth-v0", num_envs=2, vectorization_mode="vector_entry_point",
                      physics_d=0.01)
 

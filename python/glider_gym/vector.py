@@ -88,7 +88,14 @@ class Batch:
         render_mode = env_kwargs.get("render_mode")
         # validates every option as the single env does (same errors, same words) and gives
         # the spaces
-        self.template = GliderDepthEnv(**env_kwargs)
+        try:
+            self.template = GliderDepthEnv(**env_kwargs)
+        except TypeError as e:
+            if not str(e).startswith("unknown GliderDepth-v0 option"):
+                raise
+            # say the vector env's own options too
+            raise TypeError(f"{e}; a vector env also takes num_envs, max_episode_steps and "
+                            "num_threads") from None
         if render_mode is not None:
             raise ValueError(
                 f"invalid value for `render_mode`: {render_mode!r} (the native vector envs do "

@@ -244,10 +244,8 @@ def _lockstep_raw(
                 trace["z"].append(float(row[k_z]))
                 trace["target"].append(float(row[k_target]))
         active &= ~ended
-    out = []
-    for r in records:
-        assert r is not None
-        out.append(r)
+    out = [r for r in records if r is not None]
+    assert len(out) == n
     return out, trace
 
 

@@ -304,10 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         sys.path.insert(0, os.getcwd())
     try:
         return int(args.func(args))
-    except ValueError as e:
-        print(f"glider-gym: error: {e}", file=sys.stderr)
-        return 2
-    except ImportError as e:  # an optional extra the command needs (its message says which)
+    except (ValueError, ImportError) as e:  # ImportError: an optional extra the command needs
         print(f"glider-gym: error: {e}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

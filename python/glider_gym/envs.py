@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from typing import Any, SupportsFloat
+from typing import Any, Iterable, Sequence, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -23,22 +23,24 @@ def draw_episode_seed(rng: np.random.Generator) -> int:
     return int(rng.integers(0, SEED_HIGH))
 
 
-#: The keyword options of `GliderDepth-v0` (`GliderDepthEnv`, the vector envs, the service).
-ENV_OPTIONS = ("scenario", "params", "model", "control_dt", "physics_dt", "action_mode",
-               "reward", "autopilot", "observe_velocities", "render_mode")
+#: The keyword options of `GliderDepth-v0`: the core's (`_core.metadata()["options"]`, what the
+#: service takes too) and `render_mode`.
+ENV_OPTIONS: tuple[str, ...] = (*_core.metadata()["options"], "render_mode")
 
 
-def _unknown_options_message(unknown: dict[str, Any]) -> str:
-    """Which options are not GliderDepth-v0's, the closest valid name, and the valid ones."""
+def unknown_options_message(unknown: Iterable[str], own: Sequence[str] = ()) -> str:
+    """Which options are not GliderDepth-v0's, the closest valid name, and the valid ones
+    (`own`: a vector env's own options, `num_envs`, ...)."""
     import difflib
 
     parts = []
     for name in unknown:
-        close = difflib.get_close_matches(name, ENV_OPTIONS, n=1)
+        close = difflib.get_close_matches(name, [*ENV_OPTIONS, *own], n=1)
         parts.append(f"{name!r}" + (f" (did you mean {close[0]!r}?)" if close else ""))
     s = "s" if len(parts) > 1 else ""
+    also = f"; a vector env also takes {', '.join(own[:-1])} and {own[-1]}" if own else ""
     return (f"unknown GliderDepth-v0 option{s} {', '.join(parts)}; valid options: "
-            f"{', '.join(ENV_OPTIONS)}")
+            f"{', '.join(ENV_OPTIONS)}{also}")
 
 
 class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -209,7 +211,7 @@ class GliderDepthEnv(gym.Env[np.ndarray, np.ndarray]):
         **unknown: Any,
     ) -> None:
         if unknown:
-            raise TypeError(_unknown_options_message(unknown))
+            raise TypeError(unknown_options_message(unknown))
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"unknown render_mode {render_mode!r}; valid choices: "

@@ -30,7 +30,12 @@ from gymnasium.vector.utils import batch_space
 
 from glider_gym import _core
 from glider_gym._options import options_json
-from glider_gym.envs import GliderDepthEnv, draw_episode_seed
+from glider_gym.envs import (
+    ENV_OPTIONS,
+    GliderDepthEnv,
+    draw_episode_seed,
+    unknown_options_message,
+)
 
 # The same draw as GliderDepthEnv.reset(seed=None) (tests/test_vector.py checks they agree).
 _draw_episode_seed = draw_episode_seed
@@ -88,14 +93,11 @@ class Batch:
         render_mode = env_kwargs.get("render_mode")
         # validates every option as the single env does (same errors, same words) and gives
         # the spaces
-        try:
-            self.template = GliderDepthEnv(**env_kwargs)
-        except TypeError as e:
-            if not str(e).startswith("unknown GliderDepth-v0 option"):
-                raise
-            # say the vector env's own options too
-            raise TypeError(f"{e}; a vector env also takes num_envs, max_episode_steps and "
-                            "num_threads") from None
+        unknown = [k for k in env_kwargs if k not in ENV_OPTIONS]
+        if unknown:
+            raise TypeError(unknown_options_message(
+                unknown, own=("num_envs", "max_episode_steps", "num_threads")))
+        self.template = GliderDepthEnv(**env_kwargs)
         if render_mode is not None:
             raise ValueError(
                 f"invalid value for `render_mode`: {render_mode!r} (the native vector envs do "

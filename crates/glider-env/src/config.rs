@@ -99,18 +99,19 @@ impl RewardConfig {
     /// From the `reward` option: an object with `"kind"` (default `"cost"`) and that kind's
     /// fields. Without `"kind"`, an object of 0.1.0's fields keeps meaning the 0.1.0 reward.
     pub fn from_json(v: &Value) -> Result<Self> {
-        let mut map =
-            match v {
-                Value::Null => return Ok(Self::default()),
-                Value::Object(m) => m.clone(),
-                other => return Err(GliderError::invalid(
-                    "reward",
-                    other,
-                    "must be an object: {\"kind\": \"cost\"} (the default) with hold_kj_per_m_s, \
-                     transit_kj_per_s, energy_per_kj, lost_mission_kj, or {\"kind\": \
-                     \"tracking-v0\"} with 0.1.0's weights",
-                )),
-            };
+        let mut map = match v {
+            Value::Null => return Ok(Self::default()),
+            Value::Object(m) => m.clone(),
+            other => {
+                let expected = format!(
+                    "must be an object: {{\"kind\": \"cost\"}} (the default) with {}, or \
+                     {{\"kind\": \"tracking-v0\"}} with {}",
+                    crate::cost::COST_WEIGHT_NAMES.join(", "),
+                    TRACKING_V0_FIELDS.join(", ")
+                );
+                return Err(GliderError::invalid("reward", other, &expected));
+            }
+        };
         let kind = match map.remove("kind") {
             None | Some(Value::Null) => {
                 if map.keys().any(|k| TRACKING_V0_FIELDS.contains(&k.as_str())) {

@@ -193,7 +193,7 @@ pub fn leaderboard_lines(
         serde_json::Value::Object(o) => Ok(o),
         other => Err(PyValueError::new_err(format!(
             "invalid value for {what}: expected a JSON object, got {}",
-            kind_of(&other)
+            glider_server::wire::kind(&other)
         ))),
     };
     let head = object("the records' head", head_json)?;
@@ -214,15 +214,4 @@ pub fn leaderboard_lines(
             })
             .collect()
     })
-}
-
-fn kind_of(v: &serde_json::Value) -> &'static str {
-    match v {
-        serde_json::Value::Null => "null",
-        serde_json::Value::Bool(_) => "a boolean",
-        serde_json::Value::Number(_) => "a number",
-        serde_json::Value::String(_) => "a string",
-        serde_json::Value::Array(_) => "an array",
-        serde_json::Value::Object(_) => "an object",
-    }
 }

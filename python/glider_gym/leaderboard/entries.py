@@ -223,11 +223,6 @@ def _model_entry(spec: str, load_spec: str, path: str) -> Entry:
     return Entry(name, spec, "model", kwargs, identity, policy, mlp_json)
 
 
-def _example_spec(entries: list[Entry], name: str) -> str:
-    specs = [e.spec for e in entries if e.name == name]
-    return specs[-1]
-
-
 def resolve_entries(specs: Sequence[str] | None, reference: str = REFERENCE_ENTRY
                     ) -> list[Entry]:
     """Resolve entry specs (default: `default_entries(reference)`); the reference (a
@@ -240,6 +235,7 @@ def resolve_entries(specs: Sequence[str] | None, reference: str = REFERENCE_ENTR
     dup = sorted({n for n in names if names.count(n) > 1})
     if dup:
         raise ValueError(f"entries with the same name: {', '.join(dup)}; rank one under another "
-                         f"name with NAME=ENTRY, e.g. mine={_example_spec(entries, dup[0])}")
+                         f"name with NAME=ENTRY, e.g. "
+                         f"mine={[e.spec for e in entries if e.name == dup[0]][-1]}")
     return entries
 

@@ -645,9 +645,11 @@ def test_shipped_baselines_fail_at_most_5_percent_of_any_standard_v1_track():
             assert failed == published["tracks"][track.name]["failures"], (name, track.name)
 
 
-def test_plot_worker_draws_the_pngs_this_process_draws(tiny_run, tmp_path):
-    """The trace figures come from the second process (or from this one if it fails) byte for
-    byte as this process draws them, and the CLI's run wrote the same files."""
+def test_plots_are_drawn_from_the_records_the_same_bytes_every_time(tiny_run, tmp_path):
+    """The figures are drawn from the stored records alone (nothing runs): drawn again they are
+    the CLI run's files byte for byte, PNGs of the spec's pixel size, one per figure."""
+    import struct
+
     from glider_gym.leaderboard import plots
 
     suite = load_suite(TINY)
@@ -656,38 +658,42 @@ def test_plot_worker_draws_the_pngs_this_process_draws(tiny_run, tmp_path):
     results = lb.collect(suite, ents, list(suite.tracks), lb.ResultsDir(tiny_run, suite),
                          progress=False)  # the stored records: nothing runs
     board = lb.summarise(suite, ents, results)
-    dirs = {k: tmp_path / k for k in ("here", "worker", "dead_worker")}
-    for d in dirs.values():
-        d.mkdir()
-    names = plots.write_plots(suite, ents, results, board, dirs["here"])
-    worker = plots.PlotWorker.start(min_cpus=1)
-    assert worker is not None
-    try:
-        answer = worker.render(plots.trace_data(suite, results, board))
-    finally:
-        worker.close()
-    assert answer is not None and [n for n, _ in answer] == ["depth_traces.png",
-                                                             "error_traces.png"]
-    worker = plots.PlotWorker.start(min_cpus=1)
-    assert worker is not None
-    try:
-        assert plots.write_plots(suite, ents, results, board, dirs["worker"],
-                                 worker=worker) == names
-    finally:
-        worker.close()
-    dead = plots.PlotWorker.start(min_cpus=1)
-    assert dead is not None
-    dead.close()  # killed before it is asked: its figures are drawn here instead
-    assert dead.render(plots.trace_data(suite, results, board)) is None
-    assert plots.write_plots(suite, ents, results, board, dirs["dead_worker"],
-                             worker=dead) == names
-    assert "depth_traces.png" in names and "score.png" in names
-    for n in names:
-        here = (dirs["here"] / n).read_bytes()
-        assert dict(answer).get(n, here) == here, n
-        assert (dirs["worker"] / n).read_bytes() == here, n
-        assert (dirs["dead_worker"] / n).read_bytes() == here, n
-        assert (tiny_run / n).read_bytes() == here, n
+    names = plots.write_plots(suite, ents, results, board, tmp_path)
+    spec = plots.plot_spec(suite, results, board)
+    assert names == [f["name"] for f in spec["figures"]]
+    assert names == ["score.png"] + [f"cost_{t.name}.png" for t in suite.tracks] + [
+        "depth_traces.png", "error_traces.png"]
+    for f in spec["figures"]:
+        png = (tmp_path / f["name"]).read_bytes()
+        assert png == (tiny_run / f["name"]).read_bytes(), f["name"]
+        assert png[:8] == b"\x89PNG\r\n\x1a\n"
+        size = struct.unpack(">II", png[16:24])
+        assert size == tuple(round(v * plots.DPI) for v in f["size_in"]), f["name"]
+    # what the figures show: every entry, in ranking order, with its failures
+    order = [r["entry"] for r in board["ranking"]]
+    score = spec["figures"][0]
+    assert [t.split("\n")[0] for t in score["ticks"]] == order
+    assert score["values"] == [board["entries"][n]["score"] for n in order]
+    depth = next(f for f in spec["figures"] if f["name"] == "depth_traces.png")
+    assert [p["title"] for p in depth["panels"]] == [f"{t.name}, seed {t.seeds[0]}"
+                                                     for t in suite.tracks]
+    assert all(len(p["lines"]) == len(order) + 1 for p in depth["panels"])  # and the target
+
+
+def test_render_plots_names_what_is_wrong_with_a_spec():
+    """A bad plot spec is a ValueError that names the figure and the field."""
+    from glider_gym import _core
+
+    bars = {"kind": "bars", "name": "b.png", "size_in": [4.0, 3.0], "title": "t", "ylabel": "y",
+            "ticks": ["a", "b"], "values": [1.0], "colors": [[0, 0, 0], [0, 0, 0]],
+            "value_labels": [None, None], "hline": None, "log_y": False}
+    with pytest.raises(ValueError, match="b.png"):
+        _core.render_plots(json.dumps({"dpi": 90, "figures": [bars]}))
+    with pytest.raises(ValueError, match="bars"):
+        _core.render_plots(json.dumps({"dpi": 90, "figures": [{**bars, "kind": "pie"}]}))
+    ok = {**bars, "values": [1.0, None]}
+    [(name, png)] = _core.render_plots(json.dumps({"dpi": 90, "figures": [ok]}))
+    assert name == "b.png" and png[:4] == b"\x89PNG"
 
 
 def test_collect_returns_results_in_entry_and_track_order_not_completion(monkeypatch):

@@ -169,19 +169,13 @@ from glider_gym.leaderboard.verify import VerifyReport, verify
 from glider_gym.suites import DEFAULT_SUITE, Suite, load_suite, parse_suite
 
 
-def _warm_up(plots: bool) -> None:
-    """The imports the job needs after the collection, done in a background thread during it:
-    `scipy.special` for the intervals (0.15 s) and, with `plots`, matplotlib (0.4 s). The
-    episodes run without the GIL, so these take time only from the Python work between them
-    instead of adding to the end of the job."""
+def _warm_up() -> None:
+    """The import the job needs after the collection, done in a background thread during it:
+    `scipy.special` for the intervals (0.15 s). The episodes run without the GIL, so it takes
+    time only from the Python work between them instead of adding to the end of the job."""
     def imports() -> None:
         try:
             import scipy.special  # noqa: F401
-
-            if plots:
-                from glider_gym.leaderboard.plots import import_matplotlib
-
-                import_matplotlib()
         except ImportError:  # raised again, where it is needed, by the import there
             pass
 
@@ -212,30 +206,19 @@ def run_leaderboard(
             store.clear(e)
     reused = sum(store.load(e, t) is not None for e in ents for t in s.tracks
                  if store.is_claimed_by(e))
-    plot_worker = None
+    _warm_up()
+    results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
+                      workers=workers, progress=progress)
+    board = summarise(s, ents, results)
+    root = store.root
+    atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+    atomic_write(root / "leaderboard.md", markdown(board))
+    atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
+    atomic_write(root / "episodes.csv", episodes_csv(results))
     if plots:
-        from glider_gym.leaderboard.plots import PlotWorker
+        from glider_gym.leaderboard.plots import write_plots
 
-        # started now: its imports overlap the collection (see leaderboard.plots)
-        plot_worker = PlotWorker.start()
-    _warm_up(plots)
-    try:
-        results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                          workers=workers, progress=progress)
-        board = summarise(s, ents, results)
-        root = store.root
-        atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
-        atomic_write(root / "leaderboard.md", markdown(board))
-        atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
-        atomic_write(root / "episodes.csv", episodes_csv(results))
-        if plots:
-            from glider_gym.leaderboard.plots import write_plots
-
-            board["plots"] = write_plots(s, ents, results, board, root, progress=progress,
-                                         worker=plot_worker)
-    finally:
-        if plot_worker is not None:
-            plot_worker.close()
+        board["plots"] = write_plots(s, ents, results, board, root, progress=progress)
     board["reused"] = reused
     return board
 

@@ -121,6 +121,7 @@ from __future__ import annotations
 import json
 import os
 import threading
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Sequence
 
 from glider_gym.leaderboard.entries import (
@@ -211,14 +212,20 @@ def run_leaderboard(
                       workers=workers, progress=progress)
     board = summarise(s, ents, results)
     root = store.root
-    atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
-    atomic_write(root / "leaderboard.md", markdown(board))
-    atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
-    atomic_write(root / "episodes.csv", episodes_csv(results))
-    if plots:
-        from glider_gym.leaderboard.plots import write_plots
+    with ThreadPoolExecutor(max_workers=1) as drawing:
+        # the figures are drawn (by the core, without the GIL) while the tables are written
+        pngs = None
+        if plots:
+            from glider_gym.leaderboard.plots import write_plots
 
-        board["plots"] = write_plots(s, ents, results, board, root, progress=progress)
+            pngs = drawing.submit(write_plots, s, ents, results, board, root,
+                                  progress=progress)
+        atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+        atomic_write(root / "leaderboard.md", markdown(board))
+        atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
+        atomic_write(root / "episodes.csv", episodes_csv(results))
+        if pngs is not None:
+            board["plots"] = pngs.result()
     board["reused"] = reused
     return board
 

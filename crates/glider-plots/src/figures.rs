@@ -132,16 +132,7 @@ pub(crate) fn draw_bars(c: &mut Canvas<'_>, f: &BarsFigure) {
             );
         }
     }
-    wipe_outside(c, &ax);
-    let yt = y_ticks(c, &ax.ys);
-    let decor = Decor {
-        title: &f.title,
-        xlabel: "",
-        ylabel: &f.ylabel,
-        xtick_pt: CAT_TICK_PT,
-        ytick_pt: TICK_PT,
-    };
-    draw_decor(c, &ax, &categorical_ticks(&f.ticks), &yt, &decor);
+    categorical_frame(c, &ax, &f.title, &f.ylabel, &f.ticks);
     for (i, label) in f.value_labels.iter().enumerate() {
         let Some(label) = label else { continue };
         let v = values[i];
@@ -218,16 +209,7 @@ pub(crate) fn draw_boxes(c: &mut Canvas<'_>, f: &BoxesFigure) {
         }
         draw_marker(c, MarkerShape::Triangle, xm, y(st.mean), ms, MEAN_RGB);
     }
-    wipe_outside(c, &ax);
-    let yt = y_ticks(c, &ax.ys);
-    let decor = Decor {
-        title: &f.title,
-        xlabel: "",
-        ylabel: &f.ylabel,
-        xtick_pt: CAT_TICK_PT,
-        ytick_pt: TICK_PT,
-    };
-    draw_decor(c, &ax, &categorical_ticks(&f.ticks), &yt, &decor);
+    categorical_frame(c, &ax, &f.title, &f.ylabel, &f.ticks);
     if !f.legend.is_empty() {
         let layout = LegendLayout::new(c, &f.legend, 1, BOX_LEGEND_PT);
         let pad = c.pt(0.5 * BOX_LEGEND_PT);
@@ -581,4 +563,19 @@ fn draw_panel_data(c: &mut Canvas<'_>, p: &Panel, ax: &Axes) {
             c.fill_rect(ax.x0, y - w / 2.0, ax.x1, y + w / 2.0, BLACK_RGB);
         }
     }
+}
+
+/// The frame of a one-axes figure with a category per tick (bars, boxes): data outside the
+/// axes wiped, the title, the y label and ticks, the category names under the x axis.
+fn categorical_frame(c: &mut Canvas<'_>, ax: &Axes, title: &str, ylabel: &str, ticks: &[String]) {
+    wipe_outside(c, ax);
+    let yt = y_ticks(c, &ax.ys);
+    let decor = Decor {
+        title,
+        xlabel: "",
+        ylabel,
+        xtick_pt: CAT_TICK_PT,
+        ytick_pt: TICK_PT,
+    };
+    draw_decor(c, ax, &categorical_ticks(ticks), &yt, &decor);
 }

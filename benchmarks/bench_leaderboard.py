@@ -86,7 +86,7 @@ def rk4_floor(substeps: int, controllers: bool = False) -> dict:
 
 
 #: The new job's native episodes alone: the same `_core` calls `glider_gym.leaderboard.run`
-#: makes for every chunk (the same seeds, options and traces, two in flight as
+#: makes for every chunk (the same seeds, options and traces, as many in flight as
 #: `NATIVE_IN_FLIGHT`), without the records' parsing, fingerprints, files, summary or plots.
 NATIVE_PART = """
 import sys, time
@@ -218,7 +218,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| {args.old_commit} (0.1.0) | {best_old:.1f} | {rounds(times['old'])} | "
           f"{rounds(cpu['old'])} |")
     print(f"| this checkout | {best_new:.1f} | {rounds(times['new'])} | {rounds(cpu['new'])} |")
-    print(f"| the new job's native episodes alone (its `_core` calls, two in flight, without "
+    print(f"| the new job's native episodes alone (its `_core` calls, as many in flight as "
+          "in the job, without "
           f"the records, files, summary or plots) | {min(natives):.1f} | {rounds(natives)} | "
           f"{rounds(cpu['native'])} |")
     print(f"| floor: the new job's {n_substeps:,} physics substeps as bare RK4 (no controller, "

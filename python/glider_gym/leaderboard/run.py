@@ -389,9 +389,11 @@ def _execute_pool(
 
 
 #: Native chunks in flight at once (the core releases the GIL; rayon shares its pool between
-#: them): a one-seed track no longer leaves the other cores idle, and the parsing of one
-#: chunk's records overlaps the next chunk's episodes.
-NATIVE_IN_FLIGHT = 2
+#: them): a one-seed track no longer leaves the other cores idle, the parsing of one chunk's
+#: records overlaps the next chunk's episodes, and with three a chunk is always queued in the
+#: pool while this thread hands a finished one over (2 → 3: the main job 0.1-0.9 s faster in
+#: seven alternating pairs of runs on 2 cores; 4 gave no more; benchmarks/README.md).
+NATIVE_IN_FLIGHT = 3
 
 
 def _execute_threads(

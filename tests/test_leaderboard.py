@@ -680,6 +680,21 @@ def test_plots_are_drawn_from_the_records_the_same_bytes_every_time(tiny_run, tm
     assert all(len(p["lines"]) == len(order) + 1 for p in depth["panels"])  # and the target
 
 
+def test_a_leaderboard_of_many_entries_still_fits_its_figures():
+    """The score and cost figures widen with the entries up to the renderer's largest size."""
+    from glider_gym import _core
+    from glider_gym.leaderboard import plots
+
+    n = 150
+    fig = {"kind": "bars", "name": "many.png", "size_in": [plots._bar_width_in(n), 3.8],
+           "title": "t", "ylabel": "y", "ticks": [f"e{i}" for i in range(n)],
+           "values": [1.0 + i for i in range(n)], "colors": [plots.BLUE] * n,
+           "value_labels": [None] * n, "hline": 1.0, "log_y": True}
+    [(name, png)] = _core.render_plots(json.dumps({"dpi": plots.DPI, "figures": [fig]}))
+    assert name == "many.png" and png[:4] == b"\x89PNG"
+    assert plots._bar_width_in(6) == 0.9 * 6 + 2
+
+
 def test_render_plots_names_what_is_wrong_with_a_spec():
     """A bad plot spec is a ValueError that names the figure and the field."""
     from glider_gym import _core

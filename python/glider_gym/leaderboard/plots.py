@@ -48,8 +48,13 @@ def _failed_text(records: list[dict[str, Any]]) -> str:
     return f"{k}/{n} failed" if k else "none failed"
 
 
+#: The widest bars or boxes figure, inches: within the 8000 px a figure side may have
+#: (`glider_plots::MAX_SIDE_PX`); past about 95 entries their ticks get narrower instead.
+MAX_BARS_WIDTH_IN = 88.0
+
+
 def _bar_width_in(n: int) -> float:
-    return max(4.0, 0.9 * n + 2)
+    return min(max(4.0, 0.9 * n + 2), MAX_BARS_WIDTH_IN)
 
 
 def write_plots(

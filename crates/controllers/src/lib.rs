@@ -94,6 +94,12 @@ pub trait Controller {
     fn reset(&mut self);
     /// One control period: `reference` is the set point, `measurement` the measured output.
     fn update(&mut self, reference: f64, measurement: f64) -> ControlOutput;
+    /// [`Self::update`]'s output alone (the same computation, the same value): for a caller
+    /// that reads nothing else, through a `dyn` controller without the parts written out.
+    #[inline]
+    fn update_output(&mut self, reference: f64, measurement: f64) -> f64 {
+        self.update(reference, measurement).output
+    }
     /// Tell the controller what the actuator actually applied after the last `update`
     /// (saturation, lag). Controllers with observers or anti-windup use it; others ignore it.
     fn observe_applied(&mut self, _applied: f64) {}

@@ -128,6 +128,7 @@ impl Controller for Pid {
         self.prev_error = None;
     }
 
+    #[inline]
     fn update(&mut self, reference: f64, measurement: f64) -> ControlOutput {
         let e = reference - measurement;
         let rate = match self.prev_error {

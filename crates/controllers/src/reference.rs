@@ -88,6 +88,11 @@ impl Controller for ReferenceController {
         self.inner.update(reference, measurement)
     }
 
+    #[inline]
+    fn update_output(&mut self, reference: f64, measurement: f64) -> f64 {
+        self.inner.update_output(reference, measurement)
+    }
+
     fn observe_applied(&mut self, applied: f64) {
         self.inner.observe_applied(applied);
     }
@@ -124,6 +129,28 @@ mod tests {
         assert!(cfg["output_max"].is_null()); // unbounded
         let l = ReferenceController::from_json(" LADRC ", &Value::Null).unwrap();
         assert_eq!(l.config_json()["beta2"], 1820.0);
+    }
+
+    /// `update_output` is `update(..).output`, bit for bit, for every registered controller
+    /// (the native rollouts call it; a plant that responds to the output, so the states move).
+    #[test]
+    fn update_output_is_the_output_of_update() {
+        for name in crate::registry::names() {
+            let mut a = ReferenceController::from_json(name, &Value::Null).unwrap();
+            let mut b = a.clone();
+            let (mut y, mut v) = (0.0_f64, 0.0_f64);
+            for k in 0..5_000 {
+                let r = if k < 2_500 { 100.0 } else { 40.0 };
+                let out = a.update(r, y).output;
+                assert_eq!(
+                    out.to_bits(),
+                    b.update_output(r, y).to_bits(),
+                    "{name} at {k}"
+                );
+                v += 0.01 * (out.clamp(-0.5, 0.5) - 0.1 * v);
+                y += 0.01 * v;
+            }
+        }
     }
 
     #[test]

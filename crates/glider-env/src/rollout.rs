@@ -69,7 +69,7 @@ impl ReferencePolicy {
     /// commands it (`obs[1]`, the target depth, is the reference; `obs[0]`, the measured depth).
     #[inline(always)]
     pub fn act(&mut self, obs: &[f64]) -> (f64, f64) {
-        let u = self.controller.update(obs[1], obs[0]).output;
+        let u = self.controller.update_output(obs[1], obs[0]);
         let l = self.u1_limits;
         let a = (2.0 * (u - l[0]) / (l[1] - l[0]) - 1.0).clamp(-1.0, 1.0);
         // NaN (a diverged controller) becomes 0 so the env never sees a non-finite action

@@ -487,10 +487,23 @@ def _execute(
             ray.shutdown()
 
 
+class _NoBar:
+    """What `progress_bar` gives when disabled: tqdm's `update` and `close`, doing nothing
+    (tqdm is not imported for a bar nobody sees)."""
+
+    def update(self, n: int = 1) -> None:
+        pass
+
+    def close(self) -> None:
+        pass
+
+
 def progress_bar(total: int, desc: str, enabled: bool, unit: str = "ep") -> Any:
+    if not enabled:
+        return _NoBar()
     from tqdm import tqdm
 
-    return tqdm(total=total, desc=desc, unit=unit, disable=not enabled, dynamic_ncols=True,
+    return tqdm(total=total, desc=desc, unit=unit, dynamic_ncols=True,
                 file=sys.stderr)
 
 

@@ -1,5 +1,5 @@
-"""`glider-gym serve`: the real server on a free loopback port, driven over HTTP by the
-requests a gym-http-api client sends, by the remote Gymnasium envs, and by bad input."""
+"""`glider-gym serve`: the real server on a free loopback port, driven over HTTP by
+gym-http-api's own Python client, by the remote Gymnasium envs, and by bad input."""
 
 from __future__ import annotations
 
@@ -72,72 +72,27 @@ def url(server: Server) -> str:
     return server.url
 
 
-# --- gym-http-api v1: exactly the requests of its Python client (gym_http_client.Client) ---
+# --- gym-http-api v1: its own Python client (gym_http_client.Client, vendored unmodified) ---
 
 
-class GymHttpClient:
-    """The calls of gym-http-api's `gym_http_client.Client`, request for request: a
-    `requests.Session` with `Content-type: application/json`, POST bodies as
-    `data=json.dumps(data)` (so `None` goes as `null`), errors raised from `{"message"}`."""
+def gym_http_api() -> Any:
+    """gym-http-api's `gym_http_client` module (tests/third_party/gym_http_api)."""
+    import importlib.util
 
-    def __init__(self, remote_base: str) -> None:
-        self.remote_base = remote_base
-        self.session = requests.Session()
-        self.session.headers.update({"Content-type": "application/json"})
-
-    def _parse(self, resp: requests.Response) -> Any:
-        j = {}
-        try:
-            j = resp.json()
-        except ValueError:
-            resp.raise_for_status()
-        if resp.status_code != 200 and "message" in j:
-            raise RuntimeError(f"{resp.status_code}: {j['message']}")
-        resp.raise_for_status()
-        return j
-
-    def post(self, route: str, data: Any) -> Any:
-        return self._parse(self.session.post(self.remote_base + route, data=json.dumps(data)))
-
-    def get(self, route: str) -> Any:
-        return self._parse(self.session.get(self.remote_base + route))
-
-    def env_create(self, env_id: str) -> str:
-        return self.post("/v1/envs/", {"env_id": env_id})["instance_id"]
-
-    def env_list_all(self) -> dict[str, str]:
-        return self.get("/v1/envs/")["all_envs"]
-
-    def env_reset(self, instance_id: str) -> list[float]:
-        return self.post(f"/v1/envs/{instance_id}/reset/", None)["observation"]
-
-    def env_step(self, instance_id: str, action: Any, render: bool = False) -> list[Any]:
-        resp = self.post(f"/v1/envs/{instance_id}/step/", {"action": action, "render": render})
-        return [resp["observation"], resp["reward"], resp["done"], resp["info"]]
-
-    def env_action_space_info(self, instance_id: str) -> dict[str, Any]:
-        return self.get(f"/v1/envs/{instance_id}/action_space/")["info"]
-
-    def env_action_space_sample(self, instance_id: str) -> Any:
-        return self.get(f"/v1/envs/{instance_id}/action_space/sample")["action"]
-
-    def env_action_space_contains(self, instance_id: str, x: Any) -> bool:
-        return self.get(f"/v1/envs/{instance_id}/action_space/contains/{x}")["member"]
-
-    def env_observation_space_info(self, instance_id: str) -> dict[str, Any]:
-        return self.get(f"/v1/envs/{instance_id}/observation_space/")["info"]
-
-    def env_observation_space_contains(self, instance_id: str, params: Any) -> bool:
-        return self.post(f"/v1/envs/{instance_id}/observation_space/contains", params)["member"]
-
-    def env_close(self, instance_id: str) -> None:
-        self.post(f"/v1/envs/{instance_id}/close/", None)
+    path = Path(__file__).parent / "third_party" / "gym_http_api" / "gym_http_client.py"
+    spec = importlib.util.spec_from_file_location("gym_http_client", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
 
 
 def test_gym_http_api_client_calls(url: str) -> None:
-    client = GymHttpClient(url)
-    with pytest.raises(RuntimeError, match="400: unknown env_id"):
+    ghttp = gym_http_api()
+    client = ghttp.Client(url)
+    with pytest.raises(ghttp.ServerError) as err:
         client.env_create("CartPole-v0")
+    assert err.value.status_code == 400 and "unknown env_id" in err.value.message
     iid = client.env_create("GliderDepth-v0")
     assert client.env_list_all()[iid] == "GliderDepth-v0"
     local = GliderDepthEnv()
@@ -169,8 +124,20 @@ def test_gym_http_api_client_calls(url: str) -> None:
     assert not client.env_action_space_contains(iid, 2)
     client.env_close(iid)
     assert iid not in client.env_list_all()
-    with pytest.raises(RuntimeError, match="404: unknown instance_id"):
+    with pytest.raises(ghttp.ServerError) as err:
         client.env_reset(iid)
+    assert err.value.status_code == 404 and "unknown instance_id" in err.value.message
+    # the calls of gym.Monitor and the scoreboard answer 400, shutdown 403 (docs/service.md)
+    iid = client.env_create("GliderDepth-v0")
+    for call, code in [(lambda: client.env_monitor_start(iid, "/tmp/unused", force=True), 400),
+                       (lambda: client.env_monitor_close(iid), 400),
+                       (lambda: client.upload("/tmp/unused", api_key="k"), 400),
+                       (client.shutdown_server, 403)]:
+        with pytest.raises(ghttp.ServerError) as err:
+            call()
+        assert err.value.status_code == code, err.value.message
+    assert client.env_list_all()[iid] == "GliderDepth-v0"  # the server still serves
+    client.env_close(iid)
     client.session.close()
 
 

@@ -321,7 +321,6 @@ impl Controller for Ladrc {
 
     /// Parts: `u0` (the feedback term as it enters u: α1·e1 + α2·e2, divided by b under
     /// [`ControlLaw::Gao`]), `z3_comp` (−z3/b), `e1`, `e2`; `u0 + z3_comp = output`.
-    #[inline]
     fn update(&mut self, reference: f64, measurement: f64) -> ControlOutput {
         let o = self.update_detail(reference, measurement);
         ControlOutput {

@@ -140,10 +140,19 @@ def test_leaderboard_lines_are_pythons_for_any_json(tmp_path):
         lines[1])
     for got, exp in zip(lines, want):
         assert got == exp
-    with pytest.raises(ValueError, match="episode record.*expected a JSON object, got an array"):
-        lb.leaderboard_lines("e", track, chunk, ["[1, 2]"])
-    with pytest.raises(ValueError, match="invalid JSON for episode record"):
-        lb.leaderboard_lines("e", track, chunk, ["{"])
+    # and the records made from the core's values are what parsing the lines gives: the same
+    # keys in the same order, ints as ints, every double's bits (json.dumps prints them exactly)
+    same_lines, records = lb.leaderboard_lines_and_records("e", track, chunk, raw, tr)
+    assert same_lines == lines
+    parsed = [json.loads(line) for line in lines]
+    assert records == parsed
+    assert [json.dumps(r) for r in records] == [json.dumps(p) for p in parsed]
+    for bad in (lb.leaderboard_lines, lb.leaderboard_lines_and_records):
+        with pytest.raises(ValueError,
+                           match="episode record.*expected a JSON object, got an array"):
+            bad("e", track, chunk, ["[1, 2]"])
+        with pytest.raises(ValueError, match="invalid JSON for episode record"):
+            bad("e", track, chunk, ["{"])
 
 
 def test_an_entry_can_be_ranked_under_another_name(tmp_path, monkeypatch):
@@ -720,9 +729,9 @@ def test_collect_returns_results_in_entry_and_track_order_not_completion(monkeyp
 
     def backwards(jobs, backend, address, workers, on_done):
         done = []
-        real(jobs, backend, address, workers, lambda job, recs: done.append((job, recs)))
-        for job, recs in reversed(done):
-            on_done(job, recs)
+        real(jobs, backend, address, workers, lambda *args: done.append(args))
+        for args in reversed(done):
+            on_done(*args)
 
     monkeypatch.setattr(run, "_execute", backwards)
     suite = load_suite(TINY)

@@ -150,14 +150,22 @@ pub fn python_canonical_json(value: &serde_json::Value) -> String {
 /// `obj` with `"fingerprint"` set to the SHA-256 of [`python_canonical_json`] of the rest of
 /// it (any `"fingerprint"` it had is left out of the hash and replaced), and that object's
 /// canonical JSON: a leaderboard record's line (`glider_gym.leaderboard.run.fingerprint`).
-pub fn fingerprinted_line(mut obj: serde_json::Map<String, serde_json::Value>) -> String {
+pub fn fingerprinted_line(obj: serde_json::Map<String, serde_json::Value>) -> String {
+    fingerprinted(obj).1
+}
+
+/// [`fingerprinted_line`] with the object it prints (`"fingerprint"` set).
+pub fn fingerprinted(
+    mut obj: serde_json::Map<String, serde_json::Value>,
+) -> (serde_json::Value, String) {
     obj.remove("fingerprint");
     let mut v = serde_json::Value::Object(obj);
     let hash = sha256_hex(&python_canonical_json(&v));
     if let serde_json::Value::Object(o) = &mut v {
         o.insert("fingerprint".into(), serde_json::Value::String(hash));
     }
-    python_canonical_json(&v)
+    let line = python_canonical_json(&v);
+    (v, line)
 }
 
 impl EpisodeRecord {

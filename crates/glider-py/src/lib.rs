@@ -363,6 +363,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(records::world_sha256, m)?)?;
     m.add_function(wrap_pyfunction!(records::canonical_json_sha256, m)?)?;
     m.add_function(wrap_pyfunction!(records::leaderboard_lines, m)?)?;
+    m.add_function(wrap_pyfunction!(records::leaderboard_lines_and_records, m)?)?;
     m.add_function(wrap_pyfunction!(plots::render_plots, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())

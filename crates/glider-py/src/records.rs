@@ -2,7 +2,7 @@
 //! policies over seeds. Records are returned as canonical JSON strings
 //! (`glider_env::episode::canonical_json`), parsed on the Python side.
 
-use glider_env::episode::{fingerprinted_line, sha256_hex, EpisodeRecord};
+use glider_env::episode::{fingerprinted, sha256_hex, EpisodeRecord};
 use glider_env::mlp::{rollout_mlp_traced, Mlp};
 use glider_env::rollout::{rollout_traced, ReferencePolicy};
 use glider_env::{EnvConfig, GliderError, TraceRow, World};
@@ -189,6 +189,39 @@ pub fn leaderboard_lines(
     head_json: &str,
     first_trace_json: Option<&str>,
 ) -> PyResult<Vec<String>> {
+    let objects = fingerprinted_records(py, &records, head_json, first_trace_json)?;
+    Ok(objects.into_iter().map(|(_, line)| line).collect())
+}
+
+/// [`leaderboard_lines`] and the records they print, as Python objects: each the dict that
+/// `json.loads` of its line gives (the same keys in the same order, the same numbers), made
+/// from the core's values instead of by parsing the text again.
+#[pyfunction]
+#[pyo3(signature = (records, head_json, first_trace_json=None))]
+pub fn leaderboard_lines_and_records<'py>(
+    py: Python<'py>,
+    records: Vec<String>,
+    head_json: &str,
+    first_trace_json: Option<&str>,
+) -> PyResult<(Vec<String>, Vec<Bound<'py, PyAny>>)> {
+    let objects = fingerprinted_records(py, &records, head_json, first_trace_json)?;
+    let mut lines = Vec::with_capacity(objects.len());
+    let mut dicts = Vec::with_capacity(objects.len());
+    for (value, line) in objects {
+        dicts.push(pythonize::pythonize(py, &value).map_err(|e| {
+            PyRuntimeError::new_err(format!("cannot make a Python object of a record: {e}"))
+        })?);
+        lines.push(line);
+    }
+    Ok((lines, dicts))
+}
+
+fn fingerprinted_records(
+    py: Python<'_>,
+    records: &[String],
+    head_json: &str,
+    first_trace_json: Option<&str>,
+) -> PyResult<Vec<(serde_json::Value, String)>> {
     let object = |what: &str, text: &str| match parse_json(what, text)? {
         serde_json::Value::Object(o) => Ok(o),
         other => Err(PyValueError::new_err(format!(
@@ -210,7 +243,7 @@ pub fn leaderboard_lines(
                 if let (0, Some(t)) = (k, &trace) {
                     obj.insert("trace".into(), t.clone());
                 }
-                Ok(fingerprinted_line(obj))
+                Ok(fingerprinted(obj))
             })
             .collect()
     })

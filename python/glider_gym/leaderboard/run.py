@@ -60,9 +60,26 @@ def leaderboard_lines(
     """`canonical_json(leaderboard_record(...))` of each of the core's records (`raw`, their
     JSON text; `trace` goes to the first), made natively (`_core.leaderboard_lines`: the same
     bytes, a test compares them), without Python's json: the lines the results files keep."""
+    return _core.leaderboard_lines(*_lines_args(entry_name, track, chunk, raw, trace))
+
+
+def leaderboard_lines_and_records(
+    entry_name: str, track: Track, chunk: tuple[int, int], raw: Sequence[str],
+    trace: dict[str, list[float]] | None = None,
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """`leaderboard_lines` and the records they print: each what `json.loads` of its line
+    gives, made by the core from its values (`_core.leaderboard_lines_and_records`: parsing
+    the lines again took 0.2 s of the main job's CPU)."""
+    return _core.leaderboard_lines_and_records(*_lines_args(entry_name, track, chunk, raw,
+                                                            trace))
+
+
+def _lines_args(
+    entry_name: str, track: Track, chunk: tuple[int, int], raw: Sequence[str],
+    trace: dict[str, list[float]] | None,
+) -> tuple[list[str], str, str | None]:
     head = json.dumps({"entry": entry_name, "track": track.name, "chunk": list(chunk)})
-    return _core.leaderboard_lines(list(raw), head,
-                                   None if trace is None else json.dumps(trace))
+    return list(raw), head, None if trace is None else json.dumps(trace)
 
 
 def _parsed(lines: Sequence[str]) -> list[dict[str, Any]]:
@@ -290,34 +307,41 @@ def run_policy(
     with `env_kwargs` over the track's options (`policy_records`). The one way a policy that
     is not a registered controller is evaluated: the leaderboard, training evaluation and
     publishing all call this."""
-    return _parsed(_policy_lines(name, policy, env_kwargs, track, chunk, what=what,
-                                 mlp_json=mlp_json))
+    return _policy_results(name, policy, env_kwargs, track, chunk, what=what,
+                           mlp_json=mlp_json)[1]
 
 
-def _policy_lines(
+def _policy_results(
     name: str, policy: Callable[[np.ndarray], Any], env_kwargs: dict[str, Any], track: Track,
     chunk: tuple[int, int], *, what: str = "policy", mlp_json: str | None = None,
-) -> list[str]:
+) -> tuple[list[str], list[dict[str, Any]]]:
     seeds = track.seeds[chunk[0]: chunk[1]]
     options = {**track.env_options(), **env_kwargs}
     raw, tr = _policy_raw(policy, options, seeds, mlp_json=mlp_json, trace=chunk[0] == 0,
                           what=what)
-    return leaderboard_lines(name, track, chunk, raw, tr)
+    return leaderboard_lines_and_records(name, track, chunk, raw, tr)
 
 
 def run_chunk(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[dict[str, Any]]:
     """Records of the track's seeds[chunk[0]:chunk[1]] for `entry`."""
-    return _parsed(chunk_lines(entry, track, chunk))
+    return chunk_results(entry, track, chunk)[1]
 
 
 def chunk_lines(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[str]:
     """`run_chunk`'s records as the lines the results files keep (their canonical JSON)."""
+    return chunk_results(entry, track, chunk)[0]
+
+
+def chunk_results(
+    entry: Entry, track: Track, chunk: tuple[int, int]
+) -> tuple[list[str], list[dict[str, Any]]]:
+    """`chunk_lines` and `run_chunk` of one run: the lines and the records they print."""
     if entry.is_reference:
         seeds = track.seeds[chunk[0]: chunk[1]]
         raw, tr = _reference_raw(entry.name, track.env_options(), seeds, trace=chunk[0] == 0)
-        return leaderboard_lines(entry.name, track, chunk, raw, tr)
-    return _policy_lines(entry.name, entry.batch_policy(), entry.env_kwargs, track, chunk,
-                         what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
+        return leaderboard_lines_and_records(entry.name, track, chunk, raw, tr)
+    return _policy_results(entry.name, entry.batch_policy(), entry.env_kwargs, track, chunk,
+                           what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
 
 
 def chunks_of(track: Track) -> list[tuple[int, int]]:
@@ -355,11 +379,13 @@ def _track_from_raw(raw: dict[str, Any]) -> Track:
 
 
 Job = tuple[Entry, Track, tuple[int, int]]
+#: What a finished job is handed to: its lines, with the records they print when this process
+#: has them (a job run in another process hands over its lines alone).
+Done = Callable[[Job, list[str], "list[dict[str, Any]] | None"], None]
 
 
 def _execute_pool(
-    jobs: list[Job], python_jobs: list[Job], workers: int,
-    on_done: Callable[[Job, list[str]], None],
+    jobs: list[Job], python_jobs: list[Job], workers: int, on_done: Done,
 ) -> None:
     """Python-entry chunks in `workers` spawned processes, native chunks (rayon) here."""
     import multiprocessing
@@ -375,13 +401,13 @@ def _execute_pool(
         }
         for job in jobs:
             if job[0].is_native:
-                on_done(job, chunk_lines(*job))
+                on_done(job, *chunk_results(*job))
             for fut in [f for f in pending if f.done()]:
-                on_done(pending.pop(fut), fut.result())
+                on_done(pending.pop(fut), fut.result(), None)
         while pending:
             done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
             for fut in done:
-                on_done(pending.pop(fut), fut.result())
+                on_done(pending.pop(fut), fut.result(), None)
     except BaseException:
         pool.shutdown(wait=False, cancel_futures=True)
         raise
@@ -396,9 +422,7 @@ def _execute_pool(
 NATIVE_IN_FLIGHT = 3
 
 
-def _execute_threads(
-    jobs: list[Job], on_done: Callable[[Job, list[str]], None]
-) -> None:
+def _execute_threads(jobs: list[Job], on_done: Done) -> None:
     """Native chunks on `NATIVE_IN_FLIGHT` threads, Python-entry chunks in this thread, in job
     order; every result is handed to `on_done` in this thread. On an exception (Ctrl-C in a
     Python entry) the native chunks already started are finished and handed over first."""
@@ -407,10 +431,10 @@ def _execute_threads(
     native = [j for j in jobs if j[0].is_native]
     if len(native) < 2:
         for job in jobs:
-            on_done(job, chunk_lines(*job))
+            on_done(job, *chunk_results(*job))
         return
     pool = ThreadPoolExecutor(max_workers=NATIVE_IN_FLIGHT)
-    pending: dict[Future[list[str]], Job] = {}
+    pending: dict[Future[tuple[list[str], list[dict[str, Any]]]], Job] = {}
 
     def drain(block: bool) -> None:
         """Hand over the finished native chunks (with `block`: all of them)."""
@@ -420,7 +444,7 @@ def _execute_threads(
             if not done:
                 return
             for fut in done:
-                on_done(pending.pop(fut), fut.result())
+                on_done(pending.pop(fut), *fut.result())
 
     try:
         for job in jobs:
@@ -428,10 +452,10 @@ def _execute_threads(
                 while len(pending) >= NATIVE_IN_FLIGHT:
                     done, _ = wait(list(pending), return_when=FIRST_COMPLETED)
                     for fut in done:
-                        on_done(pending.pop(fut), fut.result())
-                pending[pool.submit(chunk_lines, *job)] = job
+                        on_done(pending.pop(fut), *fut.result())
+                pending[pool.submit(chunk_results, *job)] = job
             else:
-                on_done(job, chunk_lines(*job))
+                on_done(job, *chunk_results(*job))
             drain(block=False)
         drain(block=True)
     except BaseException:
@@ -448,7 +472,7 @@ def _execute_threads(
 
 def _execute(
     jobs: list[Job], backend: str, address: str | None, workers: int | None,
-    on_done: Callable[[Job, list[str]], None],
+    on_done: Done,
 ) -> None:
     if backend == "local":
         python_jobs = [j for j in jobs if not j[0].is_native]
@@ -481,7 +505,7 @@ def _execute(
             done, _ = ray.wait(list(pending), num_returns=1)
             for ref in done:
                 job = pending.pop(ref)
-                on_done(job, ray.get(ref))
+                on_done(job, ray.get(ref), None)
     finally:
         if started:
             ray.shutdown()
@@ -533,10 +557,10 @@ def collect(
     partial: dict[tuple[str, str], dict[tuple[int, int], tuple[list[str], list[Any]]]] = {}
     bar = progress_bar(sum(c[1] - c[0] for _, _, c in jobs), f"{suite.name}", progress)
 
-    def on_done(job: Job, lines: list[str]) -> None:
+    def on_done(job: Job, lines: list[str], records: list[dict[str, Any]] | None) -> None:
         e, t, c = job
         parts = partial.setdefault((e.name, t.name), {})
-        parts[c] = (lines, _parsed(lines))
+        parts[c] = (lines, _parsed(lines) if records is None else records)
         bar.update(len(lines))
         if len(parts) == len(chunks_of(t)):
             if store is not None:

@@ -93,6 +93,15 @@ def test_cli_leaderboard_end_to_end(tiny_run, capsys):
     csv_rows = (out / "leaderboard.csv").read_text().splitlines()
     assert csv_rows[0].startswith("entry,rank,score,track,metric,mean,ci_low,ci_high")
     assert len((out / "episodes.csv").read_text().splitlines()) == 1 + 4 * 4
+    # the job writes episodes.csv from rows made as each (entry, track) finished: the bytes
+    # episodes_csv gives for the stored records, and the summary is summarise's
+    s_results = {e: {t.name: _records(out, e, t.name) for t in suite.tracks}
+                 for e in board["entries"]}
+    assert (out / "episodes.csv").read_text() == lb.episodes_csv(s_results)
+    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
+                              suite.reference)
+    again = lb.summarise(suite, ents, {e.name: s_results[e.name] for e in ents})
+    assert again["entries"] == board["entries"] and again["ranking"] == board["ranking"]
 
 
 def test_results_files_hold_each_records_python_canonical_json(tiny_run):

@@ -46,7 +46,7 @@ def mean_ci(values: Sequence[float | None], confidence: float = CONFIDENCE) -> d
     mean = math.fsum(xs) / k
     out["mean"] = mean
     if k >= 2:
-        var = math.fsum((x - mean) ** 2 for x in xs) / (k - 1)
+        var = math.fsum([(x - mean) ** 2 for x in xs]) / (k - 1)
         std = math.sqrt(var)
         half = t_quantile(k - 1, confidence) * std / math.sqrt(k)
         out.update(std=std, half_width=half, ci_low=mean - half, ci_high=mean + half)

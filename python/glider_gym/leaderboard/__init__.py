@@ -141,6 +141,8 @@ from glider_gym.leaderboard.report import (
     SCORE_DEFINITION,
     episode_cost,
     episodes_csv,
+    episodes_csv_from_rows,
+    episodes_csv_rows,
     leaderboard_csv,
     markdown,
     ranking_table,
@@ -210,8 +212,13 @@ def run_leaderboard(
     reused = sum(store.load(e, t) is not None for e in ents for t in s.tracks
                  if store.is_claimed_by(e))
     _warm_up()
+    # episodes.csv's rows of each (entry, track) as soon as it is complete: made while the
+    # others run instead of after all of them
+    csv_rows: dict[tuple[str, str], str] = {}
     results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                      workers=workers, progress=progress)
+                      workers=workers, progress=progress,
+                      on_track=lambda e, t, recs: csv_rows.__setitem__(
+                          (e, t), episodes_csv_rows(e, t, recs)))
     board = summarise(s, ents, results)
     root = store.root
     with ThreadPoolExecutor(max_workers=1) as drawing:
@@ -225,7 +232,8 @@ def run_leaderboard(
         atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
         atomic_write(root / "leaderboard.md", markdown(board))
         atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
-        atomic_write(root / "episodes.csv", episodes_csv(results))
+        atomic_write(root / "episodes.csv", episodes_csv_from_rows(
+            csv_rows[(e, t)] for e, by in results.items() for t in by))
         if pngs is not None:
             board["plots"] = pngs.result()
     board["reused"] = reused

@@ -90,6 +90,23 @@ DERIVED: dict[str, tuple[Callable[[dict[str, Any]], Any], str]] = {
 def summarise_track(
     records: list[dict[str, Any]], reference: list[dict[str, Any]] | None
 ) -> dict[str, Any]:
+    return _summarise_track(records, None if reference is None else _means(reference))
+
+
+def _means(reference: list[dict[str, Any]]) -> dict[tuple[str, str], float | None]:
+    """The reference's mean of each metric it records and each derived quantity: what the
+    ratios divide by, computed once per track (a metric it lacks has no ratio either way)."""
+    keys = [m for m in METRICS if reference and m in reference[0]["metrics"]["total"]]
+    out = {("metrics", m): mean_ci([r["metrics"]["total"].get(m) for r in reference])["mean"]
+           for m in keys}
+    for name, (fn, _) in DERIVED.items():
+        out[("derived", name)] = mean_ci([fn(r) for r in reference])["mean"]
+    return out
+
+
+def _summarise_track(
+    records: list[dict[str, Any]], ref_means: dict[tuple[str, str], float | None] | None
+) -> dict[str, Any]:
     n = len(records)
     fails = [r for r in records if r["terminated"]]
     reasons: dict[str, int] = {}
@@ -104,11 +121,11 @@ def summarise_track(
         "derived": {},
     }
 
-    def with_ratio(values: list[Any], ref_values: list[Any] | None) -> dict[str, Any]:
+    def with_ratio(values: list[Any], key: tuple[str, str]) -> dict[str, Any]:
         s = mean_ci(values)
         ratio = None
-        if ref_values is not None:
-            ref_mean = mean_ci(ref_values)["mean"]
+        if ref_means is not None:
+            ref_mean = ref_means.get(key)
             if s["mean"] is not None and ref_mean is not None and ref_mean != 0:
                 ratio = s["mean"] / ref_mean
         s["ratio_to_reference"] = ratio
@@ -117,12 +134,9 @@ def summarise_track(
     keys = [m for m in METRICS if records and m in records[0]["metrics"]["total"]]
     for m in keys:
         vals = [r["metrics"]["total"].get(m) for r in records]
-        ref = ([r["metrics"]["total"].get(m) for r in reference]
-               if reference is not None else None)
-        out["metrics"][m] = with_ratio(vals, ref)
+        out["metrics"][m] = with_ratio(vals, ("metrics", m))
     for name, (fn, _) in DERIVED.items():
-        ref = [fn(r) for r in reference] if reference is not None else None
-        out["derived"][name] = with_ratio([fn(r) for r in records], ref)
+        out["derived"][name] = with_ratio([fn(r) for r in records], ("derived", name))
     return out
 
 
@@ -145,9 +159,12 @@ def summarise(
                         f"seed {r['seed']}: the results cannot be compared"
                     )
     board: dict[str, Any] = {}
+    # the reference's means, once per track (not once per entry)
+    ref_means = {t.name: _means(ref[t.name]) for t in suite.tracks}
     for e in entries:
         tracks = {
-            t.name: summarise_track(results[e.name][t.name], ref[t.name]) for t in suite.tracks
+            t.name: _summarise_track(results[e.name][t.name], ref_means[t.name])
+            for t in suite.tracks
         }
         ratios = [tracks[t.name]["derived"]["cost_j"]["ratio_to_reference"] for t in suite.tracks]
         score = geometric_mean([r for r in ratios if r is not None]) if None not in ratios else None
@@ -344,10 +361,11 @@ _CSV_HEAD = ["entry", "rank", "score", "track", "metric", "mean", "ci_low", "ci_
              "half_width", "n", "n_defined", "defined_fraction", "ratio_to_reference"]
 
 
-def _csv_text(rows: Iterable[Sequence[Any]], head: Sequence[str]) -> str:
+def _csv_text(rows: Iterable[Sequence[Any]], head: Sequence[str] | None) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
-    w.writerow(head)
+    if head is not None:
+        w.writerow(head)
     for row in rows:
         w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
     return buf.getvalue()
@@ -371,19 +389,28 @@ def leaderboard_csv(board: dict[str, Any]) -> str:
 _COST_TERMS = ("total", "hold", "transit", "energy", "lost_mission")
 
 
+_EPISODES_HEAD = ["entry", "track", "seed", "steps", "episode_return", "terminated",
+                  "termination", "termination_time_s", "final_error_m",
+                  *[f"cost_{t}" for t in _COST_TERMS], *METRICS, "world_sha256", "fingerprint"]
+
+
 def episodes_csv(results: dict[str, dict[str, list[dict[str, Any]]]]) -> str:
     """Every episode, one row: its facts, J and its terms, every total metric (`METRICS`)."""
-    head = ["entry", "track", "seed", "steps", "episode_return", "terminated", "termination",
-            "termination_time_s", "final_error_m", *[f"cost_{t}" for t in _COST_TERMS],
-            *METRICS, "world_sha256", "fingerprint"]
-    rows = []
-    for entry, by in results.items():
-        for track, recs in by.items():
-            for r in recs:
-                rows.append([entry, track, r["seed"], r["steps"], r["episode_return"],
-                             r["terminated"], r["termination"],
-                             r["metrics"]["termination_time_s"], final_error_m(r),
-                             *[r["cost"][t] for t in _COST_TERMS],
-                             *[r["metrics"]["total"].get(m) for m in METRICS],
-                             r["world_sha256"], r["fingerprint"]])
-    return _csv_text(rows, head)
+    return episodes_csv_from_rows(
+        episodes_csv_rows(entry, track, recs)
+        for entry, by in results.items() for track, recs in by.items())
+
+
+def episodes_csv_rows(entry: str, track: str, records: list[dict[str, Any]]) -> str:
+    """The rows of episodes.csv for one (entry, track), as CSV text (no header)."""
+    rows = [[entry, track, r["seed"], r["steps"], r["episode_return"], r["terminated"],
+             r["termination"], r["metrics"]["termination_time_s"], final_error_m(r),
+             *[r["cost"][t] for t in _COST_TERMS],
+             *[r["metrics"]["total"].get(m) for m in METRICS],
+             r["world_sha256"], r["fingerprint"]] for r in records]
+    return _csv_text(rows, None)
+
+
+def episodes_csv_from_rows(parts: Iterable[str]) -> str:
+    """episodes.csv from `episodes_csv_rows` of every (entry, track), in order."""
+    return _csv_text([], _EPISODES_HEAD) + "".join(parts)

@@ -541,9 +541,18 @@ def collect(
     address: str | None = None,
     workers: int | None = None,
     progress: bool = True,
+    on_track: Callable[[str, str, list[dict[str, Any]]], None] | None = None,
 ) -> dict[str, dict[str, list[dict[str, Any]]]]:
-    """Every (entry, track)'s records: loaded when finished in `store`, run otherwise."""
+    """Every (entry, track)'s records: loaded when finished in `store`, run otherwise. Each
+    (entry, track) is handed to `on_track` (entry name, track name, records) as soon as it is
+    complete, in this thread (for work that need not wait for the others)."""
     results: dict[str, dict[str, list[dict[str, Any]]]] = {e.name: {} for e in entries}
+
+    def complete(e: str, t: str, recs: list[dict[str, Any]]) -> None:
+        results[e][t] = recs
+        if on_track is not None:
+            on_track(e, t, recs)
+
     jobs: list[Job] = []
     for e in entries:
         if store is not None:
@@ -551,7 +560,7 @@ def collect(
         for t in tracks:
             recs = store.load(e, t) if store is not None else None
             if recs is not None:
-                results[e.name][t.name] = recs
+                complete(e.name, t.name, recs)
             else:
                 jobs += [(e, t, c) for c in chunks_of(t)]
     partial: dict[tuple[str, str], dict[tuple[int, int], tuple[list[str], list[Any]]]] = {}
@@ -565,7 +574,7 @@ def collect(
         if len(parts) == len(chunks_of(t)):
             if store is not None:
                 store.save(e, t, [line for k in sorted(parts) for line in parts[k][0]])
-            results[e.name][t.name] = [r for k in sorted(parts) for r in parts[k][1]]
+            complete(e.name, t.name, [r for k in sorted(parts) for r in parts[k][1]])
             del partial[(e.name, t.name)]
 
     native_only = all(e.is_native for e, _, _ in jobs)

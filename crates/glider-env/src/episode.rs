@@ -72,52 +72,95 @@ pub fn world_sha256(world: &World) -> Result<String> {
 /// `d.ddde±XX` with at least two exponent digits; an integral value in fixed notation ends in
 /// `.0`. `x` must be finite (JSON has no other numbers).
 pub fn python_float_repr(x: f64) -> String {
+    let mut out = Vec::with_capacity(32);
+    write_python_float(&mut out, x).expect("writing into memory cannot fail");
+    String::from_utf8(out).expect("ASCII")
+}
+
+/// [`python_float_repr`] written into `w`, without allocating (the records' floats are
+/// written this way, several hundred per record).
+fn write_python_float<W: ?Sized + std::io::Write>(w: &mut W, x: f64) -> std::io::Result<()> {
     let mut buf = ryu::Buffer::new();
-    let text = buf.format_finite(x); // "-109752061473323.62", "1e16", "1e-7", "0.0", "-0.0"
-    let (negative, body) = match text.strip_prefix('-') {
-        Some(rest) => (true, rest),
-        None => (false, text),
+    let text = buf.format_finite(x).as_bytes(); // "-109752061473323.62", "1e16", "1e-7", "0.0"
+    let (negative, body) = match text.split_first() {
+        Some((b'-', rest)) => (true, rest),
+        _ => (false, text),
     };
-    let (mantissa, exponent) = body.split_once('e').unwrap_or((body, "0"));
-    let exponent: i32 = exponent.parse().unwrap_or(0);
-    let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    let (mantissa, exponent) = match body.iter().position(|&c| c == b'e') {
+        Some(k) => (&body[..k], &body[k + 1..]),
+        None => (body, &b""[..]),
+    };
+    let exponent = match exponent.split_first() {
+        Some((b'-', digits)) => -ascii_int(digits),
+        _ => ascii_int(exponent),
+    };
+    let (int, frac) = match mantissa.iter().position(|&c| c == b'.') {
+        Some(k) => (&mantissa[..k], &mantissa[k + 1..]),
+        None => (mantissa, &b""[..]),
+    };
     // the digits without leading or trailing zeros, and Python's decpt: value = 0.d1d2… × 10^decpt
-    let all = format!("{int}{frac}");
-    let leading = all.len() - all.trim_start_matches('0').len();
-    let digits = all.trim_start_matches('0').trim_end_matches('0');
+    let mut all = [0u8; 32];
+    all[..int.len()].copy_from_slice(int);
+    all[int.len()..int.len() + frac.len()].copy_from_slice(frac);
+    let all = &all[..int.len() + frac.len()];
+    let leading = all.iter().take_while(|&&c| c == b'0').count();
+    let trailing = all[leading..]
+        .iter()
+        .rev()
+        .take_while(|&&c| c == b'0')
+        .count();
+    let digits = &all[leading..all.len() - trailing];
     let (digits, decpt) = if digits.is_empty() {
-        ("0", 1)
+        (&b"0"[..], 1)
     } else {
         (digits, int.len() as i32 + exponent - leading as i32)
     };
     let n = digits.len() as i32;
-    let mut out = String::with_capacity(digits.len() + 8);
+    // at most 17 digits, 16 zeros, a sign, a point and ".0" or an exponent
+    let mut out = [0u8; 48];
+    let mut len = 0;
+    let mut put = |bytes: &[u8]| {
+        out[len..len + bytes.len()].copy_from_slice(bytes);
+        len += bytes.len();
+    };
     if negative {
-        out.push('-');
+        put(b"-");
     }
     if decpt <= -4 || decpt > 16 {
         let e = decpt - 1;
-        out.push_str(&digits[..1]);
+        put(&digits[..1]);
         if n > 1 {
-            out.push('.');
-            out.push_str(&digits[1..]);
+            put(b".");
+            put(&digits[1..]);
         }
-        out.push_str(&format!("e{}{:02}", if e < 0 { '-' } else { '+' }, e.abs()));
+        let a = e.unsigned_abs();
+        put(if e < 0 { b"e-" } else { b"e+" });
+        if a >= 100 {
+            put(&[b'0' + (a / 100) as u8]);
+        }
+        put(&[b'0' + (a / 10 % 10) as u8, b'0' + (a % 10) as u8]);
     } else if decpt <= 0 {
-        out.push_str("0.");
-        out.push_str(&"0".repeat((-decpt) as usize));
-        out.push_str(digits);
+        put(b"0.");
+        put(&b"000"[..(-decpt) as usize]);
+        put(digits);
     } else if decpt >= n {
-        out.push_str(digits);
-        out.push_str(&"0".repeat((decpt - n) as usize));
-        out.push_str(".0");
+        put(digits);
+        put(&b"0000000000000000"[..(decpt - n) as usize]);
+        put(b".0");
     } else {
         let (int, frac) = digits.split_at(decpt as usize);
-        out.push_str(int);
-        out.push('.');
-        out.push_str(frac);
+        put(int);
+        put(b".");
+        put(frac);
     }
-    out
+    w.write_all(&out[..len])
+}
+
+/// The value of a short run of ASCII digits (a float's decimal exponent).
+fn ascii_int(digits: &[u8]) -> i32 {
+    digits
+        .iter()
+        .fold(0, |v, &c| v * 10 + i32::from(c.wrapping_sub(b'0')))
 }
 
 /// serde_json's compact output with floats written by [`python_float_repr`].
@@ -129,7 +172,7 @@ impl serde_json::ser::Formatter for PythonFloats {
         w: &mut W,
         value: f64,
     ) -> std::io::Result<()> {
-        w.write_all(python_float_repr(value).as_bytes())
+        write_python_float(w, value)
     }
 }
 
@@ -158,14 +201,46 @@ pub fn fingerprinted_line(obj: serde_json::Map<String, serde_json::Value>) -> St
 pub fn fingerprinted(
     mut obj: serde_json::Map<String, serde_json::Value>,
 ) -> (serde_json::Value, String) {
-    obj.remove("fingerprint");
-    let mut v = serde_json::Value::Object(obj);
-    let hash = sha256_hex(&python_canonical_json(&v));
-    if let serde_json::Value::Object(o) = &mut v {
-        o.insert("fingerprint".into(), serde_json::Value::String(hash));
-    }
-    let line = python_canonical_json(&v);
-    (v, line)
+    const KEY: &str = "fingerprint";
+    obj.remove(KEY);
+    // The canonical JSON is written once: its members before and after the place of
+    // "fingerprint" in key order are hashed together as the object without it, then the
+    // member goes between them.
+    let members = |after: bool| -> Vec<u8> {
+        let mut buf = Vec::with_capacity(4096);
+        for (k, v) in obj.iter().filter(|(k, _)| (k.as_str() > KEY) == after) {
+            if !buf.is_empty() {
+                buf.push(b',');
+            }
+            let mut ser = serde_json::Serializer::with_formatter(&mut buf, PythonFloats);
+            // writing a `Value` into memory cannot fail
+            k.serialize(&mut ser).expect("a JSON key serialises");
+            ser.into_inner().push(b':');
+            let mut ser = serde_json::Serializer::with_formatter(&mut buf, PythonFloats);
+            v.serialize(&mut ser).expect("a JSON value serialises");
+        }
+        buf
+    };
+    let (before, after) = (members(false), members(true));
+    let glue = |a: &[u8], middle: &[u8], b: &[u8]| -> Vec<u8> {
+        let mut out = Vec::with_capacity(a.len() + middle.len() + b.len() + 4);
+        out.push(b'{');
+        for part in [a, middle, b].into_iter().filter(|p| !p.is_empty()) {
+            if out.len() > 1 {
+                out.push(b',');
+            }
+            out.extend_from_slice(part);
+        }
+        out.push(b'}');
+        out
+    };
+    let rest = glue(&before, b"", &after);
+    let hash = sha256_hex(std::str::from_utf8(&rest).expect("serde_json writes UTF-8"));
+    let member = format!("\"{KEY}\":\"{hash}\"");
+    let line = String::from_utf8(glue(&before, member.as_bytes(), &after))
+        .expect("serde_json writes UTF-8");
+    obj.insert(KEY.into(), serde_json::Value::String(hash));
+    (serde_json::Value::Object(obj), line)
 }
 
 impl EpisodeRecord {

@@ -33,9 +33,24 @@ def test_t_quantile_is_scipy_stats_t_ppf():
 
     from glider_gym.stats import t_quantile
 
-    for df in (1, 2, 4, 9, 99, 299):
+    for df in (1, 2, 4, 9, 99, 299, 1000, 1001, 5000):
         for c in (0.9, 0.95, 0.99):
             assert t_quantile(df, c) == float(t.ppf(0.5 + c / 2.0, df)), (df, c)
+
+
+def test_t_quantile_table_is_scipys_for_every_df():
+    """The table `t_quantile` reads for 95 % (written by scripts/t_quantiles.py) holds, for
+    every df, the number scipy computes, bit for bit; past its end scipy is asked."""
+    from scipy.special import stdtrit
+
+    from glider_gym import stats
+
+    confidence, table = stats._t_table()
+    assert confidence == stats.CONFIDENCE and len(table) == 1000
+    for df, q in enumerate(table, start=1):
+        assert q.hex() == float(stdtrit(df, 0.5 + confidence / 2.0)).hex(), df
+        assert stats.t_quantile(df) == q
+    assert stats.t_quantile(1001) == float(stdtrit(1001, 0.975))
 
 
 def test_mean_ci_with_undefined_values():

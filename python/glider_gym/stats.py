@@ -2,19 +2,35 @@
 
 from __future__ import annotations
 
+import json
 import math
 from functools import lru_cache
+from pathlib import Path
 from typing import Any, Sequence
 
 #: Two-sided confidence level of every interval in the leaderboard.
 CONFIDENCE = 0.95
+
+#: scipy's quantiles for `CONFIDENCE` and df = 1 ... 1000 (written by scripts/t_quantiles.py).
+T_QUANTILES_FILE = Path(__file__).resolve().parent / "data" / "t_quantiles.json"
+
+
+@lru_cache(maxsize=1)
+def _t_table() -> tuple[float, list[float]]:
+    doc = json.loads(T_QUANTILES_FILE.read_text(encoding="utf-8"))
+    return float(doc["confidence"]), [float(q) for q in doc["quantiles"]]
 
 
 @lru_cache(maxsize=64)
 def t_quantile(df: int, confidence: float = CONFIDENCE) -> float:
     """The two-sided Student-t quantile t_{(1+c)/2, df}: `scipy.special.stdtrit`, the function
     `scipy.stats.t.ppf` evaluates (the same numbers; `scipy.special` imports in about half the
-    time of `scipy.stats`)."""
+    time of `scipy.stats`). For the leaderboard's 95 % and df ≤ 1000 it is read from the table
+    of scipy's values in `T_QUANTILES_FILE` (tests check every entry against scipy) instead:
+    importing `scipy.special` took 0.2 CPU seconds of the main job."""
+    table_confidence, table = _t_table()
+    if confidence == table_confidence and 1 <= df <= len(table):
+        return table[int(df) - 1]
     from scipy.special import stdtrit
 
     return float(stdtrit(df, 0.5 + confidence / 2.0))

@@ -120,7 +120,6 @@ from __future__ import annotations
 
 import json
 import os
-import threading
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Sequence
 
@@ -174,19 +173,6 @@ from glider_gym.leaderboard.verify import VerifyReport, verify
 from glider_gym.suites import DEFAULT_SUITE, Suite, load_suite, parse_suite
 
 
-def _warm_up() -> None:
-    """The import the job needs after the collection, done in a background thread during it:
-    `scipy.special` for the intervals (0.15 s). The episodes run without the GIL, so it takes
-    time only from the Python work between them instead of adding to the end of the job."""
-    def imports() -> None:
-        try:
-            import scipy.special  # noqa: F401
-        except ImportError:  # raised again, where it is needed, by the import there
-            pass
-
-    threading.Thread(target=imports, name="glider-gym-imports", daemon=True).start()
-
-
 def run_leaderboard(
     suite: str | Suite = DEFAULT_SUITE,
     entries: Sequence[str] | None = None,
@@ -211,7 +197,6 @@ def run_leaderboard(
             store.clear(e)
     reused = sum(store.load(e, t) is not None for e in ents for t in s.tracks
                  if store.is_claimed_by(e))
-    _warm_up()
     # episodes.csv's rows of each (entry, track) as soon as it is complete: made while the
     # others run instead of after all of them
     csv_rows: dict[tuple[str, str], str] = {}

@@ -200,10 +200,12 @@ def run_leaderboard(
     # episodes.csv's rows of each (entry, track) as soon as it is complete: made while the
     # others run instead of after all of them
     csv_rows: dict[tuple[str, str], str] = {}
+
+    def rows_of(entry: str, track: str, recs: list[dict[str, Any]]) -> None:
+        csv_rows[(entry, track)] = episodes_csv_rows(entry, track, recs)
+
     results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                      workers=workers, progress=progress,
-                      on_track=lambda e, t, recs: csv_rows.__setitem__(
-                          (e, t), episodes_csv_rows(e, t, recs)))
+                      workers=workers, progress=progress, on_track=rows_of)
     board = summarise(s, ents, results)
     root = store.root
     with ThreadPoolExecutor(max_workers=1) as drawing:

@@ -307,19 +307,20 @@ def run_policy(
     with `env_kwargs` over the track's options (`policy_records`). The one way a policy that
     is not a registered controller is evaluated: the leaderboard, training evaluation and
     publishing all call this."""
-    return _policy_results(name, policy, env_kwargs, track, chunk, what=what,
-                           mlp_json=mlp_json)[1]
+    raw, tr = _policy_chunk_raw(policy, env_kwargs, track, chunk, what=what,
+                                mlp_json=mlp_json)
+    return leaderboard_lines_and_records(name, track, chunk, raw, tr)[1]
 
 
-def _policy_results(
-    name: str, policy: Callable[[np.ndarray], Any], env_kwargs: dict[str, Any], track: Track,
+def _policy_chunk_raw(
+    policy: Callable[[np.ndarray], Any], env_kwargs: dict[str, Any], track: Track,
     chunk: tuple[int, int], *, what: str = "policy", mlp_json: str | None = None,
-) -> tuple[list[str], list[dict[str, Any]]]:
+) -> tuple[list[str], dict[str, list[float]] | None]:
+    """The core's records of a policy on the chunk's seeds, with the trace of a first chunk."""
     seeds = track.seeds[chunk[0]: chunk[1]]
     options = {**track.env_options(), **env_kwargs}
-    raw, tr = _policy_raw(policy, options, seeds, mlp_json=mlp_json, trace=chunk[0] == 0,
-                          what=what)
-    return leaderboard_lines_and_records(name, track, chunk, raw, tr)
+    return _policy_raw(policy, options, seeds, mlp_json=mlp_json, trace=chunk[0] == 0,
+                       what=what)
 
 
 def run_chunk(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[dict[str, Any]]:
@@ -329,19 +330,25 @@ def run_chunk(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[dict[s
 
 def chunk_lines(entry: Entry, track: Track, chunk: tuple[int, int]) -> list[str]:
     """`run_chunk`'s records as the lines the results files keep (their canonical JSON)."""
-    return chunk_results(entry, track, chunk)[0]
+    return leaderboard_lines(entry.name, track, chunk, *_chunk_raw(entry, track, chunk))
 
 
 def chunk_results(
     entry: Entry, track: Track, chunk: tuple[int, int]
 ) -> tuple[list[str], list[dict[str, Any]]]:
     """`chunk_lines` and `run_chunk` of one run: the lines and the records they print."""
+    return leaderboard_lines_and_records(entry.name, track, chunk,
+                                         *_chunk_raw(entry, track, chunk))
+
+
+def _chunk_raw(
+    entry: Entry, track: Track, chunk: tuple[int, int]
+) -> tuple[list[str], dict[str, list[float]] | None]:
     if entry.is_reference:
         seeds = track.seeds[chunk[0]: chunk[1]]
-        raw, tr = _reference_raw(entry.name, track.env_options(), seeds, trace=chunk[0] == 0)
-        return leaderboard_lines_and_records(entry.name, track, chunk, raw, tr)
-    return _policy_results(entry.name, entry.batch_policy(), entry.env_kwargs, track, chunk,
-                           what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
+        return _reference_raw(entry.name, track.env_options(), seeds, trace=chunk[0] == 0)
+    return _policy_chunk_raw(entry.batch_policy(), entry.env_kwargs, track, chunk,
+                             what=f"entry {entry.spec!r}", mlp_json=entry.mlp_json)
 
 
 def chunks_of(track: Track) -> list[tuple[int, int]]:

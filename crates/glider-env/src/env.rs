@@ -139,11 +139,11 @@ impl Actuator {
     /// Advance one substep towards `command`; returns Δ applied (signed).
     #[inline(always)]
     fn update(&mut self, command: f64) -> f64 {
-        let target = command.clamp(self.limits[0], self.limits[1]);
+        let target = clamp_checked_bounds(command, self.limits[0], self.limits[1]);
         self.lagged += self.lag_gain * (target - self.lagged);
         let prev = self.value;
         self.value = match self.max_delta {
-            Some(m) => prev + (self.lagged - prev).clamp(-m, m),
+            Some(m) => prev + clamp_checked_bounds(self.lagged - prev, -m, m),
             None => self.lagged,
         };
         self.value - prev
@@ -824,7 +824,7 @@ impl GliderEnv {
         ];
         let bounds = self.obs_low.iter().zip(&self.obs_high);
         for ((o, v), (lo, hi)) in self.obs.iter_mut().zip(raw).zip(bounds) {
-            *o = v.clamp(*lo, *hi);
+            *o = clamp_checked_bounds(v, *lo, *hi);
         }
     }
 
@@ -851,6 +851,22 @@ impl GliderEnv {
 fn substeps_f64(n: u64) -> f64 {
     debug_assert!(n < 1 << 53);
     n as i64 as f64
+}
+
+/// `v.clamp(lo, hi)` for bounds already checked (lo ≤ hi, neither NaN) when the env was built:
+/// the same two comparisons as `f64::clamp`, so the same value (NaN included), without its
+/// check of the bounds at every call (ten observations and two actuators per substep).
+#[inline(always)]
+fn clamp_checked_bounds(v: f64, lo: f64, hi: f64) -> f64 {
+    debug_assert!(lo <= hi);
+    let mut x = v;
+    if x < lo {
+        x = lo;
+    }
+    if x > hi {
+        x = hi;
+    }
+    x
 }
 
 /// The cache value that matches no state (NaN never equals θ's bits of a finite state).

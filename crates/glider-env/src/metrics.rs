@@ -149,15 +149,22 @@ pub(crate) struct SegmentAcc {
     ever_outside: bool,
     t10: Option<f64>,
     t90: Option<f64>,
+    /// The progress (m towards the target) at which t10, t90 are taken: 0.1·|S|, 0.9·|S|.
+    progress_10: f64,
+    progress_90: f64,
     ss_sum: f64,
     ss_time: f64,
-    first_onset: Option<f64>,
+    /// When the steady-state window (the last 10 % of the planned segment) begins, s.
+    ss_from_s: f64,
+    /// The first burst's onset, s (+∞ without bursts: no time reaches it).
+    first_onset_s: f64,
     at_limit_u1: f64,
     at_limit_u2: f64,
     time: f64,
     // phases
     hold_ise: f64,
-    offset_from: Option<f64>,
+    /// When the steady offset's window begins, s (+∞ until the arrival sets it).
+    offset_from_s: f64,
     offset_sum: f64,
     offset_time: f64,
     crossed: bool,
@@ -176,7 +183,6 @@ impl SegmentAcc {
         onsets: &[f64],
     ) -> Self {
         let step = target - depth;
-        let first_onset = onsets.first().copied();
         SegmentAcc {
             m: SegmentMetrics {
                 start_s,
@@ -218,14 +224,17 @@ impl SegmentAcc {
             ever_outside: false,
             t10: None,
             t90: None,
+            progress_10: 0.1 * step.abs(),
+            progress_90: 0.9 * step.abs(),
             ss_sum: 0.0,
             ss_time: 0.0,
-            first_onset,
+            ss_from_s: planned_end_s - 0.1 * (planned_end_s - start_s),
+            first_onset_s: onsets.first().copied().unwrap_or(f64::INFINITY),
             at_limit_u1: 0.0,
             at_limit_u2: 0.0,
             time: 0.0,
             hold_ise: 0.0,
-            offset_from: None,
+            offset_from_s: f64::INFINITY,
             offset_sum: 0.0,
             offset_time: 0.0,
             crossed: false,
@@ -268,12 +277,12 @@ impl SegmentAcc {
         m.ise += e * e * dt;
         m.itae += ts * ae * dt;
         m.max_overshoot_m = m.max_overshoot_m.max(-e * self.sign);
+        // (the thresholds are constants of the segment, computed once by `new`)
         let progress = (z - m.start_depth_m) * self.sign;
-        let step = (m.target_depth_m - m.start_depth_m).abs();
-        if self.t10.is_none() && progress >= 0.1 * step {
+        if self.t10.is_none() && progress >= self.progress_10 {
             self.t10 = Some(t);
         }
-        if self.t90.is_none() && progress >= 0.9 * step {
+        if self.t90.is_none() && progress >= self.progress_90 {
             self.t90 = Some(t);
         }
         if ae > self.band {
@@ -283,15 +292,13 @@ impl SegmentAcc {
         if ae > TIGHT_BAND_M {
             self.last_outside_tight = Some(t);
         }
-        if t >= self.planned_end_s - 0.1 * (self.planned_end_s - m.start_s) {
+        if t >= self.ss_from_s {
             self.ss_sum += e * dt;
             self.ss_time += dt;
         }
-        if let Some(on) = self.first_onset {
-            if t >= on {
-                let cur = m.max_error_after_disturbance_m.unwrap_or(0.0);
-                m.max_error_after_disturbance_m = Some(cur.max(ae));
-            }
+        if t >= self.first_onset_s {
+            let cur = m.max_error_after_disturbance_m.unwrap_or(0.0);
+            m.max_error_after_disturbance_m = Some(cur.max(ae));
         }
         m.pumped_kg += du1;
         m.mass_travel_m += du2;
@@ -307,14 +314,14 @@ impl SegmentAcc {
         // phases
         if m.arrival_time_s.is_none() && ae <= TIGHT_BAND_M {
             m.arrival_time_s = Some(ts);
-            self.offset_from = Some(self.planned_end_s - 0.1 * (self.planned_end_s - t));
+            self.offset_from_s = self.planned_end_s - 0.1 * (self.planned_end_s - t);
         }
         if m.arrival_time_s.is_some() {
             m.hold_time_s += dt;
             m.hold_iae += ae * dt;
             self.hold_ise += e * e * dt;
             m.hold_max_error_m = Some(m.hold_max_error_m.unwrap_or(0.0).max(ae));
-            if self.offset_from.is_some_and(|from| t >= from) {
+            if t >= self.offset_from_s {
                 self.offset_sum += e * dt;
                 self.offset_time += dt;
             }
@@ -322,7 +329,7 @@ impl SegmentAcc {
         // the first excursion past the target
         let past = -e * self.sign;
         if !self.excursion_done {
-            if self.first_onset.is_some_and(|on| t >= on) {
+            if t >= self.first_onset_s {
                 self.excursion_done = true;
             } else if !self.crossed {
                 if past >= 0.0 {

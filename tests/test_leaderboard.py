@@ -767,3 +767,31 @@ def test_collect_returns_results_in_entry_and_track_order_not_completion(monkeyp
     rows = lb.episodes_csv(results).splitlines()[1:]
     pairs = list(dict.fromkeys(tuple(r.split(",")[:2]) for r in rows))
     assert pairs == [(e.name, t.name) for e in ents for t in suite.tracks]
+
+
+def test_track_summaries_made_in_any_order_are_summarises(tiny_run):
+    """The summaries `TrackSummaries` makes as (entry, track)s complete (the reference's before
+    or after the others') are the ones `summarise` makes from all the records, and a summary is
+    used only for the very records it was made of."""
+    import copy
+
+    suite = load_suite(TINY)
+    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
+                              suite.reference)
+    results = lb.collect(suite, ents, list(suite.tracks), lb.ResultsDir(tiny_run, suite),
+                         progress=False)  # the stored records: nothing runs
+    plain = lb.summarise(suite, ents, results)
+    pairs = [(e.name, t.name) for e in ents for t in suite.tracks]
+    for order in (pairs, pairs[::-1]):
+        made = lb.TrackSummaries(suite.reference)
+        for e, t in order:
+            made.add(e, t, results[e][t])
+        assert all(made.get(e, t, results[e][t]) is not None for e, t in pairs)
+        assert lb.summarise(suite, ents, results, made) == plain
+    # records that are not the ones summarised (a copy, changed) are summarised afresh
+    other = copy.deepcopy(results)
+    e0, t0 = next(p for p in pairs if p[0] != suite.reference)
+    other[e0][t0][0]["cost"]["total"] *= 2.0
+    assert made.get(e0, t0, other[e0][t0]) is None
+    assert lb.summarise(suite, ents, other, made) == lb.summarise(suite, ents, other)
+    assert lb.summarise(suite, ents, other, made) != plain

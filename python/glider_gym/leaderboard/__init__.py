@@ -145,6 +145,7 @@ from glider_gym.leaderboard.report import (
     leaderboard_csv,
     markdown,
     ranking_table,
+    TrackSummaries,
     summarise,
     track_ratio_table,
     summarise_track,
@@ -197,16 +198,19 @@ def run_leaderboard(
             store.clear(e)
     reused = sum(store.load(e, t) is not None for e in ents for t in s.tracks
                  if store.is_claimed_by(e))
-    # episodes.csv's rows of each (entry, track) as soon as it is complete: made while the
-    # others run instead of after all of them
+    # episodes.csv's rows and the summary of each (entry, track) as soon as it is complete
+    # (the summary once the reference's track is too): made while the others run instead of
+    # after all of them
     csv_rows: dict[tuple[str, str], str] = {}
+    made = TrackSummaries(s.reference)
 
-    def rows_of(entry: str, track: str, recs: list[dict[str, Any]]) -> None:
+    def on_track(entry: str, track: str, recs: list[dict[str, Any]]) -> None:
         csv_rows[(entry, track)] = episodes_csv_rows(entry, track, recs)
+        made.add(entry, track, recs)
 
     results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                      workers=workers, progress=progress, on_track=rows_of)
-    board = summarise(s, ents, results)
+                      workers=workers, progress=progress, on_track=on_track)
+    board = summarise(s, ents, results, made)
     root = store.root
     with ThreadPoolExecutor(max_workers=1) as drawing:
         # the figures are drawn (by the core, without the GIL) while the tables are written
@@ -251,7 +255,7 @@ def evaluate_entry(
 
 __all__ = [
     "CHUNK_SIZE", "ENTRY_ENV_KEYS", "METRICS", "RANKING_NOTE", "REFERENCE_ENTRY",
-    "REFERENCE_NAMES",
+    "REFERENCE_NAMES", "TrackSummaries",
     "RESULTS_FORMAT", "SCORE_DEFINITION", "Entry", "ResultsDir", "VerifyReport", "chunk_lines",
     "chunk_results",
     "chunks_of",

@@ -140,10 +140,41 @@ def _summarise_track(
     return out
 
 
+class TrackSummaries:
+    """Each (entry, track)'s summary made as soon as its records and the reference's records
+    of that track are complete (`add`, e.g. from `collect`'s `on_track`), so that `summarise`
+    finds them made instead of making them all after the last episode."""
+
+    def __init__(self, reference: str) -> None:
+        self._reference = reference
+        self._ref_means: dict[str, dict[tuple[str, str], float | None]] = {}
+        self._waiting: dict[str, list[tuple[str, list[dict[str, Any]]]]] = {}
+        self._done: dict[tuple[str, str], tuple[list[dict[str, Any]], dict[str, Any]]] = {}
+
+    def add(self, entry: str, track: str, records: list[dict[str, Any]]) -> None:
+        if entry == self._reference:
+            self._ref_means[track] = _means(records)
+            ready = [*self._waiting.pop(track, []), (entry, records)]
+        elif track in self._ref_means:
+            ready = [(entry, records)]
+        else:
+            self._waiting.setdefault(track, []).append((entry, records))
+            return
+        for e, recs in ready:
+            self._done[(e, track)] = (recs, _summarise_track(recs, self._ref_means[track]))
+
+    def get(self, entry: str, track: str, records: list[dict[str, Any]]) -> dict[str, Any] | None:
+        """The summary made of exactly these `records` (the same list), if one was."""
+        made = self._done.get((entry, track))
+        return made[1] if made is not None and made[0] is records else None
+
+
 def summarise(
-    suite: Suite, entries: list[Entry], results: dict[str, dict[str, list[dict[str, Any]]]]
+    suite: Suite, entries: list[Entry], results: dict[str, dict[str, list[dict[str, Any]]]],
+    made: TrackSummaries | None = None,
 ) -> dict[str, Any]:
-    """The leaderboard (ranking, per-track summaries) from every entry's records."""
+    """The leaderboard (ranking, per-track summaries) from every entry's records (with `made`:
+    the per-track summaries it holds for these very records are used, not made again)."""
     from glider_gym import __version__
 
     if suite.reference not in results:
@@ -159,13 +190,20 @@ def summarise(
                         f"seed {r['seed']}: the results cannot be compared"
                     )
     board: dict[str, Any] = {}
-    # the reference's means, once per track (not once per entry)
-    ref_means = {t.name: _means(ref[t.name]) for t in suite.tracks}
+    # the reference's means, once per track (not once per entry), when one is needed
+    ref_means: dict[str, dict[tuple[str, str], float | None]] = {}
+
+    def track_summary(entry: str, track: str) -> dict[str, Any]:
+        recs = results[entry][track]
+        summary = made.get(entry, track, recs) if made is not None else None
+        if summary is None:
+            if track not in ref_means:
+                ref_means[track] = _means(ref[track])
+            summary = _summarise_track(recs, ref_means[track])
+        return summary
+
     for e in entries:
-        tracks = {
-            t.name: _summarise_track(results[e.name][t.name], ref_means[t.name])
-            for t in suite.tracks
-        }
+        tracks = {t.name: track_summary(e.name, t.name) for t in suite.tracks}
         ratios = [tracks[t.name]["derived"]["cost_j"]["ratio_to_reference"] for t in suite.tracks]
         score = geometric_mean([r for r in ratios if r is not None]) if None not in ratios else None
         board[e.name] = {**e.describe(), "score": score, "tracks": tracks}

@@ -795,3 +795,34 @@ def test_track_summaries_made_in_any_order_are_summarises(tiny_run):
     assert made.get(e0, t0, other[e0][t0]) is None
     assert lb.summarise(suite, ents, other, made) == lb.summarise(suite, ents, other)
     assert lb.summarise(suite, ents, other, made) != plain
+
+
+def test_the_paused_collector_comes_back_without_a_pass_and_still_collects_cycles():
+    """`cyclic_gc_paused` turns the collector back on with what was made meanwhile in the
+    oldest generation (no pass over it when the next young collection comes), and a cycle made
+    meanwhile is still collected."""
+    import gc
+    import weakref
+
+    from glider_gym.leaderboard.run import cyclic_gc_paused
+
+    class Node:
+        pass
+
+    assert gc.isenabled()
+    with cyclic_gc_paused(True):
+        assert not gc.isenabled()
+        trees = [{"a": [i, {"b": [1.0, 2.0]}]} for i in range(20_000)]
+        a, b = Node(), Node()
+        a.other, b.other = b, a
+        probe = weakref.ref(a)
+        del a, b
+    assert gc.isenabled()
+    young = gc.get_count()[0]
+    assert young < 1_000, young  # the 20,000 trees are not waiting in the youngest generation
+    assert probe() is not None  # nothing collected the cycle yet
+    gc.collect()
+    assert probe() is None  # ... and a full collection does
+    with cyclic_gc_paused(False):
+        assert gc.isenabled()
+    del trees

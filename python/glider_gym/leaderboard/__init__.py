@@ -151,6 +151,7 @@ from glider_gym.leaderboard.report import (
     summarise_track,
 )
 from glider_gym.leaderboard.run import (
+    cyclic_gc_paused,
     CHUNK_SIZE,
     chunk_lines,
     chunk_results,
@@ -208,25 +209,28 @@ def run_leaderboard(
         csv_rows[(entry, track)] = episodes_csv_rows(entry, track, recs)
         made.add(entry, track, recs)
 
-    results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
-                      workers=workers, progress=progress, on_track=on_track)
-    board = summarise(s, ents, results, made)
-    root = store.root
-    with ThreadPoolExecutor(max_workers=1) as drawing:
-        # the figures are drawn (by the core, without the GIL) while the tables are written
-        pngs = None
-        if plots:
-            from glider_gym.leaderboard.plots import write_plots
+    # the cyclic collector paused for the whole job, not only while the episodes run: after
+    # them, its first full pass over the records' trees (which make no cycles) took 38 ms
+    with cyclic_gc_paused(all(e.is_native for e in ents)):
+        results = collect(s, ents, list(s.tracks), store, backend=backend, address=address,
+                          workers=workers, progress=progress, on_track=on_track)
+        board = summarise(s, ents, results, made)
+        root = store.root
+        with ThreadPoolExecutor(max_workers=1) as drawing:
+            # the figures are drawn (by the core, without the GIL) while the tables are written
+            pngs = None
+            if plots:
+                from glider_gym.leaderboard.plots import write_plots
 
-            pngs = drawing.submit(write_plots, s, ents, results, board, root,
-                                  progress=progress)
-        atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
-        atomic_write(root / "leaderboard.md", markdown(board))
-        atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
-        atomic_write(root / "episodes.csv", episodes_csv_from_rows(
-            csv_rows[(e, t)] for e, by in results.items() for t in by))
-        if pngs is not None:
-            board["plots"] = pngs.result()
+                pngs = drawing.submit(write_plots, s, ents, results, board, root,
+                                      progress=progress)
+            atomic_write(root / "leaderboard.json", json.dumps(board, indent=2) + "\n")
+            atomic_write(root / "leaderboard.md", markdown(board))
+            atomic_write(root / "leaderboard.csv", leaderboard_csv(board))
+            atomic_write(root / "episodes.csv", episodes_csv_from_rows(
+                csv_rows[(e, t)] for e, by in results.items() for t in by))
+            if pngs is not None:
+                board["plots"] = pngs.result()
     board["reused"] = reused
     return board
 

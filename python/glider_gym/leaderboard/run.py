@@ -586,7 +586,7 @@ def collect(
 
     native_only = all(e.is_native for e, _, _ in jobs)
     try:
-        with _cyclic_gc_paused(native_only):
+        with cyclic_gc_paused(native_only):
             _execute(jobs, backend, address, workers, on_done)
     finally:
         bar.close()
@@ -595,7 +595,7 @@ def collect(
 
 
 @contextlib.contextmanager
-def _cyclic_gc_paused(pause: bool) -> Iterator[None]:
+def cyclic_gc_paused(pause: bool) -> Iterator[None]:
     """With `pause`, the cyclic garbage collector off (and restored after). The records parsed
     during a collection are trees of dicts, lists and numbers: reference counting frees them,
     and the collector's passes over the growing heap of them find nothing (about 400 passes,
@@ -608,6 +608,12 @@ def _cyclic_gc_paused(pause: bool) -> Iterator[None]:
     try:
         yield
     finally:
+        # The objects made meanwhile go to the oldest generation without a pass over them
+        # (freeze, then unfreeze at once): left in the youngest, the first collection after
+        # `enable` would walk all the records (16-38 ms in the main job). They are collected
+        # with the oldest generation, as long-lived objects are.
+        gc.freeze()
+        gc.unfreeze()
         gc.enable()
 
 

@@ -4,6 +4,7 @@ import json
 import math
 import os
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -678,6 +679,15 @@ def test_shipped_baselines_fail_at_most_5_percent_of_any_standard_v1_track():
             assert failed == published["tracks"][track.name]["failures"], (name, track.name)
 
 
+def _stored_run(tiny_run: Path) -> tuple[Any, list[Any], dict[str, Any]]:
+    """The tiny run's suite, entries and records, loaded from its files (nothing runs)."""
+    suite = load_suite(TINY)
+    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
+                              suite.reference)
+    return suite, ents, lb.collect(suite, ents, list(suite.tracks),
+                                   lb.ResultsDir(tiny_run, suite), progress=False)
+
+
 def test_plots_are_drawn_from_the_records_the_same_bytes_every_time(tiny_run, tmp_path):
     """The figures are drawn from the stored records alone (nothing runs): drawn again they are
     the CLI run's files byte for byte, PNGs of the spec's pixel size, one per figure."""
@@ -685,11 +695,7 @@ def test_plots_are_drawn_from_the_records_the_same_bytes_every_time(tiny_run, tm
 
     from glider_gym.leaderboard import plots
 
-    suite = load_suite(TINY)
-    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
-                              suite.reference)
-    results = lb.collect(suite, ents, list(suite.tracks), lb.ResultsDir(tiny_run, suite),
-                         progress=False)  # the stored records: nothing runs
+    suite, ents, results = _stored_run(tiny_run)
     board = lb.summarise(suite, ents, results)
     names = plots.write_plots(suite, ents, results, board, tmp_path)
     spec = plots.plot_spec(suite, results, board)
@@ -775,11 +781,7 @@ def test_track_summaries_made_in_any_order_are_summarises(tiny_run):
     used only for the very records it was made of."""
     import copy
 
-    suite = load_suite(TINY)
-    ents = lb.resolve_entries(["pid", "lb_policies:hold", "lb_policies:hold_fast"],
-                              suite.reference)
-    results = lb.collect(suite, ents, list(suite.tracks), lb.ResultsDir(tiny_run, suite),
-                         progress=False)  # the stored records: nothing runs
+    suite, ents, results = _stored_run(tiny_run)
     plain = lb.summarise(suite, ents, results)
     pairs = [(e.name, t.name) for e in ents for t in suite.tracks]
     for order in (pairs, pairs[::-1]):
